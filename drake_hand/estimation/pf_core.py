@@ -1,0 +1,165 @@
+"""Particle-filter math (paper Sec. III-C, IV-A/B): beam sensor model, resampling, moments.
+
+Pure numpy / scipy, no Drake. Ranges are in mm (the VL6180X's unit, 0..255); particle
+states are object positions in W [m] (optionally with a yaw angle [rad] as third column).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.special import ndtr
+
+__all__ = [
+    "beam_log_likelihood",
+    "effective_sample_size",
+    "normalize_log_weights",
+    "systematic_resample",
+    "tactile_truncate",
+    "validate_readings",
+    "weighted_mean_cov",
+]
+
+_LOG_SQRT_2PI = 0.5 * np.log(2.0 * np.pi)
+
+
+def _logaddexp_scalar(a: np.ndarray, b: float) -> np.ndarray:
+    """log(exp(a) + exp(b)) for an array a and a scalar b (cheaper than np.logaddexp)."""
+    if b == -np.inf:
+        return a
+    m = np.maximum(a, b)
+    e = np.abs(a - b)
+    np.negative(e, out=e)
+    np.exp(e, out=e)
+    np.log1p(e, out=e)
+    e += m
+    return e
+
+
+def beam_log_likelihood(
+    z_meas,
+    z_exp,
+    sigma: float = 5.0,
+    w1: float = 0.95,
+    w2: float = 0.05,
+    z_max: float = 255.0,
+    valid_mask=None,
+) -> np.ndarray:
+    """log p(z | x_i) = sum_j log(eta_ij (w1 N(z_j; z*_ij, sigma^2) + w2 U(z_j; 0, z_max))).
+
+    z_meas (M,) measured ranges [mm]; z_exp (N, M) expected ranges [mm] per particle (a miss
+    should be passed as the device's no-target value, e.g. z_max; +inf is tolerated and
+    reduces that beam to the uniform term). sigma [mm]. valid_mask (M,) bool: False beams are
+    skipped (contribute 0). Returns (N,) log-likelihoods (finite for finite inputs).
+
+    eta normalises the mixture over the sensor's range [0, z_max]:
+    eta_ij = 1 / (w1 * P_ij + w2), where P_ij = Phi((z_max - z*)/sigma) - Phi(-z*/sigma) is
+    the Gaussian's mass inside [0, z_max] (the uniform has mass 1 there). The two mixture
+    terms are combined with log-sum-exp, so far-off beams never underflow.
+    """
+    z_meas = np.asarray(z_meas, dtype=float)
+    z_exp = np.asarray(z_exp, dtype=float)
+    if z_exp.shape[-1] != z_meas.shape[-1]:
+        raise ValueError(f"z_exp {z_exp.shape} does not match z_meas {z_meas.shape}")
+    if valid_mask is not None:
+        valid_mask = np.asarray(valid_mask, dtype=bool)
+        z_meas = z_meas[valid_mask]
+        z_exp = z_exp[..., valid_mask]
+    if z_meas.size == 0:
+        return np.zeros(z_exp.shape[:-1])
+    inv_s = 1.0 / sigma
+    r = (z_meas - z_exp) * inv_s
+    log_gauss = (np.log(w1) - np.log(sigma) - _LOG_SQRT_2PI) - 0.5 * r * r
+    log_unif = np.log(w2 / z_max) if w2 > 0.0 else -np.inf
+    log_mix = _logaddexp_scalar(log_gauss, log_unif)
+    mass = ndtr((z_max - z_exp) * inv_s) - ndtr(-z_exp * inv_s)
+    log_eta = -np.log(w1 * mass + w2)
+    return np.sum(log_mix + log_eta, axis=-1)
+
+
+def tactile_truncate(z, d_tact_max: float = 18.0):
+    """Tactile mode (paper Sec. IV-A): ranges above d_tact_max [mm] become d_tact_max.
+
+    Apply to both measured and expected readings. NaN stays NaN (still invalid).
+    """
+    return np.minimum(np.asarray(z, dtype=float), d_tact_max)
+
+
+def validate_readings(z, z_max: float = 255.0):
+    """Reject NaN, inf, negative or > z_max [mm] readings.
+
+    Returns (z_clean, valid, n_rejected): z_clean is a float copy with rejected entries set
+    to z_max (so downstream arithmetic stays finite; pass `valid` to skip them), valid is a
+    bool mask of the same shape.
+    """
+    z = np.array(z, dtype=float)
+    with np.errstate(invalid="ignore"):
+        valid = np.isfinite(z) & (z >= 0.0) & (z <= z_max)
+    z[~valid] = z_max
+    return z, valid, int(np.count_nonzero(~valid))
+
+
+def normalize_log_weights(log_w) -> np.ndarray:
+    """Normalised weights exp(log_w - max) / sum; raises if no entry is finite or any is NaN."""
+    log_w = np.asarray(log_w, dtype=float)
+    if np.isnan(log_w).any():
+        raise ValueError("normalize_log_weights: NaN log-weight")
+    m = np.max(log_w)
+    if not np.isfinite(m):
+        raise ValueError(f"normalize_log_weights: no finite log-weight (max = {m})")
+    w = np.exp(log_w - m)
+    return w / w.sum()
+
+
+def effective_sample_size(w, log: bool = False) -> float:
+    """ESS = 1 / sum(w_i^2) of the normalised weights; pass log=True for log-weights."""
+    if log:
+        w = normalize_log_weights(w)
+    else:
+        w = np.asarray(w, dtype=float)
+        w = w / w.sum()
+    return float(1.0 / np.dot(w, w))
+
+
+def systematic_resample(weights, rng: np.random.Generator) -> np.ndarray:
+    """Low-variance (systematic) resampling: (N,) indices into the particles.
+
+    One uniform offset u ~ U[0, 1/N); positions (u + k)/N are looked up in the normalised
+    cumulative weights. Particle i is drawn floor(N w_i) or ceil(N w_i) times. Robust to
+    round-off: the cumsum's last entry is forced to 1 and indices are clipped to N - 1.
+    """
+    w = np.asarray(weights, dtype=float)
+    n = w.shape[0]
+    total = w.sum()
+    if not (np.isfinite(total) and total > 0.0) or (w < 0.0).any():
+        raise ValueError("systematic_resample: weights must be finite, >= 0, with positive sum")
+    c = np.cumsum(w)
+    c /= c[-1]
+    c[-1] = 1.0
+    positions = (rng.random() + np.arange(n)) / n
+    idx = np.searchsorted(c, positions, side="right")
+    return np.minimum(idx, n - 1, out=idx)
+
+
+def weighted_mean_cov(particles, w, angle_column="auto"):
+    """Weighted mean (D,) and covariance (D, D) of particles (N, D) with weights (N,).
+
+    Weights are normalised here. angle_column: index of an angle [rad] column that gets a
+    circular mean (atan2 of weighted sin/cos) and wrapped residuals; "auto" means column 2
+    if D == 3 (x, y, yaw), None means no angle column. The covariance is the weighted
+    (biased, sum w = 1) second moment about the mean.
+    """
+    x = np.asarray(particles, dtype=float)
+    w = np.asarray(w, dtype=float)
+    w = w / w.sum()
+    n_dim = x.shape[1]
+    if angle_column == "auto":
+        angle_column = 2 if n_dim == 3 else None
+    mean = w @ x
+    if angle_column is not None:
+        th = x[:, angle_column]
+        mean[angle_column] = np.arctan2(w @ np.sin(th), w @ np.cos(th))
+    res = x - mean
+    if angle_column is not None:
+        res[:, angle_column] = (res[:, angle_column] + np.pi) % (2.0 * np.pi) - np.pi
+    cov = (res * w[:, None]).T @ res
+    return mean, 0.5 * (cov + cov.T)

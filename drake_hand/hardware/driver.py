@@ -1,0 +1,274 @@
+"""The hand hardware driver: servos + board <-> LCM.
+
+Each ``step()``: handle pending LCM commands, poll the board, read the servos, decide the motor
+goals and brake states, write them, and publish ``hand_status_t`` on the status channel when a
+status period has elapsed. ``run()`` calls ``step()`` at the status rate until ``stop()`` or
+Ctrl-C, then ``shutdown()`` (torque off, ports closed).
+
+Safety:
+- no valid command for ``command_timeout`` s (or none yet) => safe state: the motors hold the
+  position they had on entering it and the brakes go to ``safe_brakes``; a fresh command ends it.
+- commanded motor positions are clamped to the motor limits (``command_clamped`` flags);
+  commands with non-finite values are rejected (counted in ``commands_rejected``).
+- servo hardware errors and silent servos are flagged (``fault_text`` names the ID and bits).
+- a vanished board port is reopened with back-off; status keeps publishing with
+  ``board_fresh = False``.
+Orderings and units: docs/architecture.md (rad, A, mm; joints/brakes left_j0..right_j2).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import lcm as lcm_module
+import numpy as np
+
+from drake_hand.hardware.board_link import BoardLink
+from drake_hand.hardware.config import HardwareConfig
+from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
+from drake_hand.hardware.servo_bus import ServoBus, ServoBusError, describe_hardware_error
+
+ENCODER_COUNTS_PER_REV = 4096
+
+
+def counts_to_joint_angles(counts, zero_offsets, directions) -> np.ndarray:
+    """Raw 12-bit encoder counts -> joint angles, rad, wrapped to [-pi, pi)."""
+    d = (np.asarray(counts, float) - np.asarray(zero_offsets, float)) % ENCODER_COUNTS_PER_REV
+    d = np.where(d >= ENCODER_COUNTS_PER_REV / 2, d - ENCODER_COUNTS_PER_REV, d)
+    return np.asarray(directions, float) * d * (2.0 * math.pi / ENCODER_COUNTS_PER_REV)
+
+
+@dataclass
+class _Command:
+    motor_position: np.ndarray  # rad, clamped
+    brakes: np.ndarray  # 0/1
+    clamped: np.ndarray  # bool per motor
+    utime: int
+    arrival: float  # driver clock, s
+
+
+def make_servo_bus(cfg: HardwareConfig) -> ServoBus:
+    """A ServoBus for the configured port, IDs, baud, directions, offsets and timeout."""
+    return ServoBus(cfg.dynamixel_port, cfg.servo_ids, cfg.baud_rate, cfg.motor_directions,
+                    cfg.motor_zero_offsets, cfg.servo_timeout_ms)
+
+
+def make_board_link(cfg: HardwareConfig) -> BoardLink:
+    """A BoardLink for the configured port, baud, staleness and back-off."""
+    return BoardLink(cfg.board_port, cfg.board_baud, cfg.board_stale_timeout,
+                     cfg.board_reconnect_min, cfg.board_reconnect_max)
+
+
+class HandDriver:
+    """Servos + board <-> LCM. Use ``start()`` then ``step()`` repeatedly (or ``run()``)."""
+
+    def __init__(self, config: HardwareConfig, lc: lcm_module.LCM,
+                 servo_bus: ServoBus | None = None, board_link: BoardLink | None = None,
+                 clock: Callable[[], float] = time.monotonic,
+                 wall_clock: Callable[[], float] = time.time):
+        self.cfg = config.validate()
+        self.lc = lc
+        self.servos = servo_bus if servo_bus is not None else make_servo_bus(config)
+        self.board = board_link if board_link is not None else make_board_link(config)
+        self.clock = clock
+        self.wall_clock = wall_clock
+        self.motor_lower = np.asarray(config.motor_lower_limits, float)
+        self.motor_upper = np.asarray(config.motor_upper_limits, float)
+        self.safe_brakes = np.asarray(config.safe_brakes, int)
+        self._command: _Command | None = None
+        self.commands_received = 0
+        self.commands_rejected = 0
+        self.safe_state = True
+        self._hold = np.zeros(2)  # motor goals held in the safe state, rad
+        self._goal = np.zeros(2)
+        self._brakes = self.safe_brakes.copy()
+        self._motor = dict(position=np.zeros(2), velocity=np.zeros(2), current=np.zeros(2),
+                           hardware_error=np.zeros(2, int), ok=np.zeros(2, bool))
+        self._joint = np.zeros(6)
+        self._last_publish = -math.inf
+        self._stop = threading.Event()
+        self._subscription = None
+        self._torque = [False, False]
+        self.status_published = 0
+        self.last_status: hand_status_t | None = None
+
+    # --- life cycle -------------------------------------------------------------------------
+    def start(self) -> None:
+        """Open and configure the servos (raises ServoBusError), open the board (retries later
+        if absent), hold the present motor positions with torque on, subscribe to commands."""
+        cfg = self.cfg
+        self.servos.open()
+        self.servos.check()
+        self.servos.configure(cfg.current_limit, cfg.position_p_gain)
+        state = self.servos.read_state()
+        if not state.ok.all():
+            missing = [i for i, ok in zip(self.servos.ids, state.ok) if not ok]
+            raise ServoBusError(f"could not read the present position of servo(s) {missing}")
+        self._update_motor(state)
+        self._hold = self._motor["position"].copy()
+        self._goal = self._hold.copy()
+        self.servos.write_goal_positions(self._goal)
+        self._torque = self.servos.set_torque(True)
+        self.board.open()
+        self._subscription = self.lc.subscribe(cfg.command_channel, self._on_command)
+
+    def shutdown(self) -> None:
+        """Torque off (best effort), unsubscribe, close the ports."""
+        try:
+            if self.servos.port is not None:
+                self.servos.set_torque(False, raise_on_error=False)
+                self._torque = [False, False]
+        finally:
+            if self._subscription is not None:
+                self.lc.unsubscribe(self._subscription)
+                self._subscription = None
+            self.servos.close()
+            self.board.close()
+
+    def stop(self) -> None:
+        """Make ``run()`` return (thread-safe)."""
+        self._stop.set()
+
+    def run(self, duration: float | None = None) -> None:
+        """Step at the status rate until stop(), Ctrl-C or ``duration`` s; then shutdown()."""
+        period = 1.0 / self.cfg.status_rate
+        t_end = None if duration is None else time.monotonic() + duration
+        next_t = time.monotonic()
+        try:
+            while not self._stop.is_set() and (t_end is None or time.monotonic() < t_end):
+                self.step()
+                next_t += period
+                delay = next_t - time.monotonic()
+                if delay > 0:
+                    self._stop.wait(delay)
+                else:
+                    next_t = time.monotonic()
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.shutdown()
+
+    # --- commands -------------------------------------------------------------------------------
+    def _on_command(self, channel: str, data: bytes) -> None:
+        try:
+            msg = hand_command_t.decode(data)
+        except ValueError:
+            self.commands_rejected += 1
+            return
+        q = np.asarray(msg.motor_position, float)
+        if not np.all(np.isfinite(q)):
+            self.commands_rejected += 1
+            return
+        clamped_q = np.clip(q, self.motor_lower, self.motor_upper)
+        self._command = _Command(clamped_q, np.asarray([1 if b else 0 for b in msg.brake]),
+                                 clamped_q != q, int(msg.utime), self.clock())
+        self.commands_received += 1
+
+    # --- one cycle ------------------------------------------------------------------------------
+    def step(self) -> hand_status_t | None:
+        """One driver cycle. Returns the status message if one was published this step."""
+        while self.lc.handle_timeout(0) > 0:
+            pass
+        now = self.clock()
+        self.board.poll()
+        self._update_motor(self.servos.read_state())
+        self._update_joints()
+
+        cmd = self._command
+        fresh_cmd = cmd is not None and now - cmd.arrival <= self.cfg.command_timeout
+        if fresh_cmd:
+            self.safe_state = False
+            self._goal = cmd.motor_position.copy()
+            self._brakes = cmd.brakes.copy()
+        else:
+            if not self.safe_state:  # entering: hold where the motors are now
+                ok = self._motor["ok"]
+                self._hold = np.where(ok, self._motor["position"], self._goal)
+            self.safe_state = True
+            self._goal = self._hold.copy()
+            self._brakes = self.safe_brakes.copy()
+        self.servos.write_goal_positions(self._goal)
+        self.board.send_brakes(self._brakes)
+
+        if now - self._last_publish >= 1.0 / self.cfg.status_rate - 1e-4:
+            self._last_publish = now
+            return self.publish_status()
+        return None
+
+    def _update_motor(self, state) -> None:
+        m = self._motor
+        ok = state.ok
+        for key in ("position", "velocity", "current", "hardware_error"):
+            m[key] = np.where(ok, getattr(state, key), m[key])
+        m["ok"] = ok.copy()
+
+    def _update_joints(self) -> None:
+        rep = self.board.latest
+        if rep is not None:
+            self._joint = counts_to_joint_angles(rep.encoder_counts, self.cfg.encoder_zero_offsets,
+                                                 self.cfg.encoder_directions)
+
+    def faults(self) -> list[str]:
+        """Human-readable active faults, e.g. 'servo 2 hardware error 0x20 (overload)'."""
+        out = []
+        m = self._motor
+        for i, dxl_id in enumerate(self.servos.ids):
+            bits = int(m["hardware_error"][i])
+            if bits:
+                out.append(f"servo {dxl_id} hardware error 0x{bits:02X} "
+                           f"({describe_hardware_error(bits)})")
+            if not m["ok"][i]:
+                out.append(f"servo {dxl_id} not responding")
+        if not self.board.fresh:
+            out.append("board stale" + (f": {self.board.last_error_text}"
+                                        if self.board.last_error_text else ""))
+        rep = self.board.latest
+        if rep is not None and rep.fault_mask:
+            out.append(f"board fault mask 0x{rep.fault_mask:02X}")
+        return out
+
+    def status_message(self) -> hand_status_t:
+        """The current hand_status_t (not published)."""
+        msg = hand_status_t()
+        msg.utime = int(self.wall_clock() * 1e6)
+        rep = self.board.latest
+        msg.joint_position = [float(x) for x in self._joint]
+        if rep is not None:
+            msg.encoder_counts = list(rep.encoder_counts)
+            msg.tof_range_mm = list(rep.tof_range_mm)
+            msg.tof_status = list(rep.tof_status)
+            msg.brake_state = [bool(b) for b in rep.brakes]
+        else:
+            msg.tof_range_mm = [255] * 8
+        m = self._motor
+        msg.motor_position = [float(x) for x in m["position"]]
+        msg.motor_velocity = [float(x) for x in m["velocity"]]
+        msg.motor_current = [float(x) for x in m["current"]]
+        msg.motor_hardware_error = [int(x) for x in m["hardware_error"]]
+        msg.motor_torque_enabled = [bool(t) and not e for t, e in
+                                    zip(self._torque, m["hardware_error"])]
+        msg.board_fresh = bool(self.board.fresh)
+        age = self.board.age()
+        msg.board_age = -1.0 if math.isinf(age) else float(age)
+        msg.board_frames_dropped = int(self.board.decoder.frames_dropped)
+        msg.board_reports_missed = int(self.board.reports_missed)
+        msg.board_reconnects = int(self.board.reconnects)
+        msg.servo_fresh = [bool(x) for x in m["ok"]]
+        msg.servo_comm_errors = [int(x) for x in self.servos.comm_errors]
+        cmd = self._command
+        msg.command_clamped = [bool(x) for x in cmd.clamped] if cmd is not None else [False] * 2
+        msg.safe_state = bool(self.safe_state)
+        msg.last_command_utime = cmd.utime if cmd is not None else 0
+        msg.fault_text = "; ".join(self.faults())
+        return msg
+
+    def publish_status(self) -> hand_status_t:
+        msg = self.status_message()
+        self.lc.publish(self.cfg.status_channel, msg.encode())
+        self.status_published += 1
+        self.last_status = msg
+        return msg

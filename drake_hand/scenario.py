@@ -1,0 +1,323 @@
+"""Typed scenario description, loaded from YAML with `pydrake.common.yaml.yaml_load_typed`.
+
+A scenario holds everything that varies between experiments: the object (shape, size, mass,
+initial and goal pose), the plant, the servos, the ToF model, the estimator and the controller.
+The hand's geometry lives in `models/hand.sdf`, not here. Lengths in metres, angles in radians,
+ToF quantities in millimetres (the VL6180X's unit), times in seconds.
+
+Example (see `diagrams/default.yaml`)::
+
+    object:
+      shape: !Cylinder {radius: 0.04, height: 0.14}
+      initial_xy: [-0.045, 0.045]
+"""
+
+import dataclasses as dc
+import math
+import typing
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load_typed
+
+
+class ScenarioError(ValueError):
+    """A scenario field has a bad value; the message names the field and the value."""
+
+
+# ----------------------------------------------------------------------------- object shapes
+@dc.dataclass
+class Cylinder:
+    """Upright cylinder (axis along world z); the paper's object is radius 0.04, height 0.14."""
+
+    radius: float = 0.04
+    height: float = 0.14
+
+
+@dc.dataclass
+class Box:
+    """Upright box; `size` is the full (x, y, z) extent in the object frame, in metres."""
+
+    size: list[float] = dc.field(default_factory=lambda: [0.07, 0.07, 0.14])
+
+
+@dc.dataclass
+class Sphere:
+    radius: float = 0.04
+
+
+@dc.dataclass
+class Capsule:
+    """Upright capsule: `radius`, cylindrical `length` between the hemispherical caps."""
+
+    radius: float = 0.04
+    length: float = 0.06
+
+
+ObjectShape = typing.Union[Cylinder, Box, Sphere, Capsule]
+
+
+@dc.dataclass
+class ObjectConfig:
+    """The manipulated object, resting on the table (free body; gravity -z)."""
+
+    shape: ObjectShape = dc.field(default_factory=Cylinder)
+    mass: float = 0.15
+    # Initial position of the object's axis in the table plane and its yaw, W frame.
+    initial_xy: list[float] = dc.field(default_factory=lambda: [-0.045, 0.045])
+    initial_theta: float = 0.0
+    goal_xy: list[float] = dc.field(default_factory=lambda: [0.045, 0.045])
+    mu_table: float = 0.3
+    mu_fingertip: float = 1.0
+
+
+# ----------------------------------------------------------------------------- physics
+@dc.dataclass
+class PlantConfig:
+    time_step: float = 0.002
+    discrete_contact_approximation: str = "sap"
+    # How often (s) the runner re-reads `hand.brake_command` and locks/unlocks joints.
+    brake_update_period: float = 0.01
+
+
+@dc.dataclass
+class TendonConfig:
+    """Tendon routing: the tendon must take up at least what the spool has wound,
+    sum_i r_i q_i >= r_spool * theta_motor (slack allowed, never pushes)."""
+
+    moment_arms: list[float] = dc.field(default_factory=lambda: [0.008, 0.008, 0.008])
+    spool_radius: float = 0.010
+    # Motor angle (rad) at which the tendon becomes taut with the finger straight.
+    slack: float = 0.0
+
+
+@dc.dataclass
+class ServoConfig:
+    """Dynamixel XM430-W350-R in current-based position mode (operating mode 5)."""
+
+    # Current limit (A); the servo's torque constant makes this the tendon tension limit.
+    current_limit: float = 0.15
+    torque_constant: float = 1.33  # N m / A (4.1 N m stall at ~3.1 A)
+    # Position loop of the servo, as an implicit PD on the spool: N m/rad, N m s/rad.
+    kp: float = 4.0
+    kd: float = 0.05
+    position_limits: list[float] = dc.field(default_factory=lambda: [-0.5, 12.0])
+    counts_per_revolution: int = 4096
+
+
+@dc.dataclass
+class EncoderConfig:
+    """AEAT-8800 joint encoders."""
+
+    bits: int = 12
+    rate_hz: float = 30.0
+
+
+@dc.dataclass
+class ToFConfig:
+    """VL6180X model. Ranges in mm; noise and glitch figures are estimates (see hardware.md)."""
+
+    rate_hz: float = 30.0
+    noise_std_mm: float = 1.5
+    glitch_probability: float = 0.005
+    min_range_mm: float = 10.0
+    max_range_mm: float = 255.0
+    # Readings beyond this are reported as no target (the VL6180X's specified absolute range
+    # ends near 100 mm; it reports up to 255 mm where it converges).
+    no_target_beyond_mm: float = 200.0
+    # Conic field of view: 0 = an ideal infinitesimal beam (the paper's sensor model).
+    cone_half_angle_deg: float = 0.0
+    cone_rays: int = 7
+    # `proximity` reports full readings; `tactile` truncates readings above d_tact_max (paper).
+    mode: str = "proximity"
+    d_tact_max_mm: float = 18.0
+    seed: int = 0
+
+
+# ----------------------------------------------------------------------------- estimator
+@dc.dataclass
+class EstimatorConfig:
+    """Particle filter (paper section III-C, IV-B)."""
+
+    sensing: str = "proximity"  # proximity | tactile | fiducial
+    num_particles: int = 1000
+    state: str = "xy"  # xy | xytheta
+    initial_std: list[float] = dc.field(default_factory=lambda: [0.005, 0.005, 0.05])
+    sigma_mm: float = 5.0
+    w1: float = 0.95
+    w2: float = 0.05
+    z_max_mm: float = 255.0
+    d_tact_max_mm: float = 18.0
+    motion_noise_std: list[float] = dc.field(default_factory=lambda: [0.0008, 0.0008, 0.01])
+    resample_ess_fraction: float = 0.5
+    reject_penetrating: bool = True
+    fiducial_noise_std: float = 0.0005
+    update_rate_hz: float = 30.0
+    seed: int = 1
+
+
+# ----------------------------------------------------------------------------- controller
+@dc.dataclass
+class ControllerConfig:
+    """Hybrid MPPI (paper section III-D, IV-B)."""
+
+    rate_hz: float = 5.0
+    samples: int = 297
+    horizon: int = 10
+    lambda_: float = 0.1
+    c1: float = 0.1
+    c2: float = 200.0
+    switch_threshold: float = 0.25
+    motor_noise_std: float = 0.3  # rad of the motor shaft per step
+    rollout_time_step: float = 0.02
+    workers: int = 2
+    seed: int = 2
+
+
+@dc.dataclass
+class TaskConfig:
+    """The paper's task: success when the object is within `success_distance` of the goal."""
+
+    success_distance: float = 0.001
+    timeout_after_contact: float = 60.0
+    approach_duration: float = 6.0
+
+
+@dc.dataclass
+class Scenario:
+    object: ObjectConfig = dc.field(default_factory=ObjectConfig)
+    plant: PlantConfig = dc.field(default_factory=PlantConfig)
+    tendon: TendonConfig = dc.field(default_factory=TendonConfig)
+    servo: ServoConfig = dc.field(default_factory=ServoConfig)
+    encoders: EncoderConfig = dc.field(default_factory=EncoderConfig)
+    tof: ToFConfig = dc.field(default_factory=ToFConfig)
+    estimator: EstimatorConfig = dc.field(default_factory=EstimatorConfig)
+    controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
+    task: TaskConfig = dc.field(default_factory=TaskConfig)
+
+
+# ----------------------------------------------------------------------------- loading
+def default_scenario_path() -> Path:
+    """The built-in default scenario (`diagrams/default.yaml`, shipped in the wheel)."""
+    checkout = Path(__file__).resolve().parent.parent / "diagrams" / "default.yaml"
+    if checkout.is_file():
+        return checkout
+    from importlib.resources import files
+
+    return Path(str(files("drake_hand.scenarios") / "default.yaml"))
+
+
+def load_scenario(filename: str | Path | None = None, data: str | None = None) -> Scenario:
+    """Loads and validates a scenario; `filename=None` gives the default scenario.
+
+    `data` (YAML text) overrides fields on top of the file, as in Drake's hardware_sim.
+    Raises ScenarioError with a one-line message naming the field on bad input.
+    """
+    path = Path(filename) if filename is not None else default_scenario_path()
+    if not path.is_file():
+        raise ScenarioError(f"scenario file not found: {path}")
+    try:
+        scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
+        if data:
+            scenario = yaml_load_typed(schema=Scenario, data=data, defaults=scenario)
+    except RuntimeError as e:  # yaml_load_typed reports unknown keys / bad types this way
+        raise ScenarioError(f"{path.name}: {_first_line(e)}") from None
+    validate(scenario)
+    return scenario
+
+
+def _first_line(e: Exception) -> str:
+    return str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+
+
+def _positive(name: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ScenarioError(f"{name} must be a positive number, got {value!r}")
+
+
+def _one_of(name: str, value: str, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ScenarioError(f"{name} must be one of {', '.join(allowed)}; got {value!r}")
+
+
+def _length(name: str, value: list, n: int) -> None:
+    if len(value) != n:
+        raise ScenarioError(f"{name} must have {n} entries, got {len(value)}: {value!r}")
+
+
+def validate(s: Scenario) -> None:
+    """Checks ranges and enumerations; raises ScenarioError naming the first bad field."""
+    shape = s.object.shape
+    kind = type(shape).__name__
+    if isinstance(shape, Box):
+        _length("object.shape.size", shape.size, 3)
+        for i, v in enumerate(shape.size):
+            _positive(f"object.shape.size[{i}]", v)
+    else:
+        _positive(f"object.shape({kind}).radius", shape.radius)
+    if isinstance(shape, Cylinder):
+        _positive("object.shape(Cylinder).height", shape.height)
+    if isinstance(shape, Capsule):
+        _positive("object.shape(Capsule).length", shape.length)
+    _positive("object.mass", s.object.mass)
+    _length("object.initial_xy", s.object.initial_xy, 2)
+    _length("object.goal_xy", s.object.goal_xy, 2)
+    _positive("object.mu_table", s.object.mu_table)
+    _positive("object.mu_fingertip", s.object.mu_fingertip)
+    _positive("plant.time_step", s.plant.time_step)
+    _positive("plant.brake_update_period", s.plant.brake_update_period)
+    _one_of("plant.discrete_contact_approximation", s.plant.discrete_contact_approximation,
+            ("sap", "similar", "lagged"))
+    _length("tendon.moment_arms", s.tendon.moment_arms, 3)
+    for i, r in enumerate(s.tendon.moment_arms):
+        _positive(f"tendon.moment_arms[{i}]", r)
+    _positive("tendon.spool_radius", s.tendon.spool_radius)
+    _positive("servo.current_limit", s.servo.current_limit)
+    _positive("servo.kp", s.servo.kp)
+    _length("servo.position_limits", s.servo.position_limits, 2)
+    if s.servo.position_limits[0] >= s.servo.position_limits[1]:
+        raise ScenarioError(f"servo.position_limits must be increasing, got {s.servo.position_limits}")
+    if not 1 <= s.encoders.bits <= 16:
+        raise ScenarioError(f"encoders.bits must be in 1..16, got {s.encoders.bits}")
+    _positive("encoders.rate_hz", s.encoders.rate_hz)
+    t = s.tof
+    _positive("tof.rate_hz", t.rate_hz)
+    if t.noise_std_mm < 0:
+        raise ScenarioError(f"tof.noise_std_mm must be >= 0, got {t.noise_std_mm}")
+    if not 0 <= t.glitch_probability <= 1:
+        raise ScenarioError(f"tof.glitch_probability must be in [0, 1], got {t.glitch_probability}")
+    if not 0 <= t.min_range_mm < t.max_range_mm <= 255:
+        raise ScenarioError(
+            f"tof.min_range_mm/max_range_mm must satisfy 0 <= min < max <= 255, "
+            f"got {t.min_range_mm}/{t.max_range_mm}")
+    if not 0 <= t.cone_half_angle_deg < 45:
+        raise ScenarioError(f"tof.cone_half_angle_deg must be in [0, 45), got {t.cone_half_angle_deg}")
+    if t.cone_rays < 1:
+        raise ScenarioError(f"tof.cone_rays must be >= 1, got {t.cone_rays}")
+    _one_of("tof.mode", t.mode, ("proximity", "tactile"))
+    _positive("tof.d_tact_max_mm", t.d_tact_max_mm)
+    e = s.estimator
+    _one_of("estimator.sensing", e.sensing, ("proximity", "tactile", "fiducial"))
+    _one_of("estimator.state", e.state, ("xy", "xytheta"))
+    if e.num_particles < 1:
+        raise ScenarioError(f"estimator.num_particles must be >= 1, got {e.num_particles}")
+    _positive("estimator.sigma_mm", e.sigma_mm)
+    if not (0 <= e.w1 <= 1 and 0 <= e.w2 <= 1 and abs(e.w1 + e.w2 - 1) < 1e-9):
+        raise ScenarioError(f"estimator.w1 + estimator.w2 must be 1 with both in [0, 1], got {e.w1}, {e.w2}")
+    if not 0 < e.resample_ess_fraction <= 1:
+        raise ScenarioError(f"estimator.resample_ess_fraction must be in (0, 1], got {e.resample_ess_fraction}")
+    _length("estimator.initial_std", e.initial_std, 3)
+    _length("estimator.motion_noise_std", e.motion_noise_std, 3)
+    c = s.controller
+    _positive("controller.rate_hz", c.rate_hz)
+    if c.samples < 9:
+        raise ScenarioError(f"controller.samples must be >= 9 (one per brake configuration), got {c.samples}")
+    if c.horizon < 1:
+        raise ScenarioError(f"controller.horizon must be >= 1, got {c.horizon}")
+    _positive("controller.lambda_", c.lambda_)
+    _positive("controller.rollout_time_step", c.rollout_time_step)
+    if c.workers < 1:
+        raise ScenarioError(f"controller.workers must be >= 1, got {c.workers}")
+    if not 0 <= c.switch_threshold < 1:
+        raise ScenarioError(f"controller.switch_threshold must be in [0, 1), got {c.switch_threshold}")
+    _positive("task.success_distance", s.task.success_distance)
+    _positive("task.timeout_after_contact", s.task.timeout_after_contact)

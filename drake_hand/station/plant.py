@@ -1,0 +1,145 @@
+"""Builds the hand + object + table MultibodyPlant (shared by the station, estimator and MPPI).
+
+Actuation is modelled with Drake's own elements: a spool body per finger on its own revolute
+joint, driven by an implicit-PD actuator (the servo's position loop; effort limit = the current
+limit's torque), a unilateral `AddTendonConstraint` from the spool to the three finger joints
+(the tendon pulls, never pushes) and the SDF's `RevoluteSpring`s (return springs).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import PdControllerGains
+
+from drake_hand.models import HAND_URL, TABLE_URL, make_parser, object_half_height, object_sdf
+from drake_hand.scenario import Scenario
+
+SIDES = ("left", "right")
+JOINT_NAMES = tuple(f"{s}_j{i}" for s in SIDES for i in range(3))
+MOTOR_NAMES = tuple(f"{s}_motor" for s in SIDES)
+TOF_FRAME_NAMES = tuple(f"{s}_tof{k}" for s in SIDES for k in range(4))
+TIP_BODY_NAMES = tuple(f"{s}_tip" for s in SIDES)
+HAND_PLANE_Z = 0.07  # m, the plane of the fingers (see models/hand.sdf)
+
+
+@dc.dataclass(frozen=True)
+class HandHandles:
+    """Indices into a plant built by `add_hand_plant` (valid for that plant only)."""
+
+    hand: object  # ModelInstanceIndex
+    object: object | None
+    table: object | None
+    joints: tuple  # 6 finger Joint objects, in JOINT_NAMES order
+    motors: tuple  # 2 spool Joint objects
+    tof_frames: tuple  # 8 Frame objects
+    object_body: object | None
+    joint_q_index: np.ndarray  # (6,) positions of the finger joints in the plant's q
+    motor_q_index: np.ndarray  # (2,)
+    tendon_ids: tuple
+
+
+def plant_config(scenario: Scenario, time_step: float | None = None) -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(
+        time_step=scenario.plant.time_step if time_step is None else time_step,
+        discrete_contact_approximation=scenario.plant.discrete_contact_approximation,
+        contact_model="point",
+        use_sampled_output_ports=False,
+        penetration_allowance=0.001,
+    )
+
+
+def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
+                   with_table: bool = True, time_step: float | None = None,
+                   object_collision: bool = True):
+    """Adds plant + scene graph to `builder`, loads hand, table and object, finalizes.
+
+    Returns (plant, scene_graph, HandHandles). The object's default pose is the scenario's
+    initial pose, resting on the table; the finger joints and motors default to 0.
+    """
+    plant, scene_graph = AddMultibodyPlant(plant_config(scenario, time_step), builder)
+    parser = make_parser(plant)
+    (hand,) = parser.AddModels(url=HAND_URL)
+    table = parser.AddModels(url=TABLE_URL)[0] if with_table else None
+    obj = None
+    if with_object:
+        (obj,) = parser.AddModelsFromString(
+            object_sdf(scenario.object, collision=object_collision), "sdf")
+    handles = _configure(plant, scenario, hand, obj, table)
+    return plant, scene_graph, handles
+
+
+def make_hand_plant(scenario: Scenario, **kwargs):
+    """A stand-alone (plant, scene_graph, handles, diagram) for kinematics or rollouts."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    plant, scene_graph, handles = add_hand_plant(builder, scenario, **kwargs)
+    diagram = builder.Build()
+    return plant, scene_graph, handles, diagram
+
+
+def _configure(plant: MultibodyPlant, scenario: Scenario, hand, obj, table) -> HandHandles:
+    joints = tuple(plant.GetJointByName(n, hand) for n in JOINT_NAMES)
+    motors = tuple(plant.GetJointByName(n, hand) for n in MOTOR_NAMES)
+    tendon = scenario.tendon
+    servo = scenario.servo
+    tendon_ids = []
+    for s, motor in enumerate(motors):
+        finger = joints[3 * s: 3 * s + 3]
+        # l = sum_i r_i q_i - r_s theta + r_s slack >= 0: the finger takes up what the spool winds.
+        tendon_ids.append(plant.AddTendonConstraint(
+            joints=[j.index() for j in finger] + [motor.index()],
+            a=list(tendon.moment_arms) + [-tendon.spool_radius],
+            offset=tendon.spool_radius * tendon.slack,
+            lower_limit=0.0,
+            upper_limit=np.inf,
+        ))
+    for motor in motors:
+        actuator = plant.GetJointActuatorByName(motor.name(), hand)
+        actuator.set_controller_gains(PdControllerGains(p=servo.kp, d=servo.kd))
+        actuator.set_effort_limit(servo.current_limit * servo.torque_constant)
+    object_body = None
+    if obj is not None:
+        object_body = plant.GetBodyByName("object", obj)
+    plant.Finalize()
+    if object_body is not None:
+        plant.SetDefaultFloatingBaseBodyPose(object_body, initial_object_pose(scenario))
+    return HandHandles(
+        hand=hand, object=obj, table=table, joints=joints, motors=motors,
+        tof_frames=tuple(plant.GetFrameByName(n, hand) for n in TOF_FRAME_NAMES),
+        object_body=object_body,
+        joint_q_index=np.array([j.position_start() for j in joints]),
+        motor_q_index=np.array([m.position_start() for m in motors]),
+        tendon_ids=tuple(tendon_ids),
+    )
+
+
+def object_pose(scenario: Scenario, xy, theta: float = 0.0) -> RigidTransform:
+    """Pose of the object resting on the table with its axis at `xy` (m) and yaw `theta`."""
+    z = object_half_height(scenario.object.shape)
+    return RigidTransform(RollPitchYaw(0, 0, theta), [xy[0], xy[1], z])
+
+
+def initial_object_pose(scenario: Scenario) -> RigidTransform:
+    return object_pose(scenario, scenario.object.initial_xy, scenario.object.initial_theta)
+
+
+def set_brakes(plant: MultibodyPlant, plant_context, handles: HandHandles, engaged) -> None:
+    """Locks (engaged = 1) or unlocks each finger joint: the electrostatic brakes.
+
+    Joint locks live in the plant context and cannot be changed from inside a Diagram
+    (drake#20571): the station's runner calls this between AdvanceTo steps (see brakes.py).
+    """
+    for joint, on in zip(handles.joints, engaged):
+        if on and not joint.is_locked(plant_context):
+            joint.Lock(plant_context)
+        elif not on and joint.is_locked(plant_context):
+            joint.Unlock(plant_context)

@@ -1,0 +1,50 @@
+"""Open-loop motor and brake schedules for the station (`drake-hand sim`, tests, bring-up)."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_hand.control.grasp import brake_sequence_to, preset_grasp
+from drake_hand.scenario import Scenario
+
+
+def schedule_source(times, values) -> TrajectorySource:
+    """A zero-order-hold source: values[k] (n,) from times[k] until times[k+1]."""
+    times = np.asarray(times, float)
+    values = np.asarray(values, float).T  # (n, K)
+    if len(times) == 1:  # ZeroOrderHold needs two breaks
+        times = np.array([times[0], times[0] + 1.0])
+        values = np.hstack([values, values])
+    else:
+        times = np.append(times, times[-1] + 1.0)
+        values = np.hstack([values, values[:, -1:]])
+    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, values))
+
+
+def approach_schedule(scenario: Scenario, stage_duration: float = 1.0):
+    """(times, motor (K,2), brakes (K,6)) that bring the hand from zero to the preset grasp,
+    one joint per finger at a time, then hold it with every brake engaged."""
+    steps = brake_sequence_to(scenario, preset_grasp(scenario))
+    times = [0.0]
+    motors = [np.zeros(2)]
+    brakes = [np.ones(6)]
+    for k, (m, b) in enumerate(steps):
+        times.append(0.2 + k * stage_duration)
+        motors.append(m)
+        brakes.append(b)
+    times.append(0.2 + len(steps) * stage_duration)
+    motors.append(steps[-1][0])
+    brakes.append(np.ones(6))
+    return np.array(times), np.array(motors), np.array(brakes)
+
+
+def add_schedule(builder: DiagramBuilder, station, times, motors, brakes):
+    """Connects ZOH sources for the schedule to the station's `hand.*` inputs."""
+    m = builder.AddNamedSystem("scripted_motor_command", schedule_source(times, motors))
+    b = builder.AddNamedSystem("scripted_brake_command", schedule_source(times, brakes))
+    builder.Connect(m.get_output_port(), station.GetInputPort("hand.motor_position_command"))
+    builder.Connect(b.get_output_port(), station.GetInputPort("hand.brake_command"))
+    return m, b

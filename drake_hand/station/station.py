@@ -1,0 +1,142 @@
+"""`MakeHandStation`: the one factory for the simulated and the hardware hand station.
+
+Both Diagrams export the same `hand.*` ports (docs/architecture.md):
+  inputs  hand.motor_position_command (2, rad), hand.brake_command (6, 0/1);
+  outputs hand.joint_position_measured (6, rad), hand.tof_range_measured (8, mm),
+          hand.motor_position_measured (2, rad), hand.tof_status (8).
+The simulated one also exports `sim.*` ground truth, which no estimator or controller reads
+(except the estimator's fiducial mode, the paper's ground-truth baseline).
+
+Brakes: joint locks cannot be toggled inside a Diagram (drake#20571). The station exports the
+brake command through a pass-through; `StationSimulator` (brakes.py) reads it between short
+`AdvanceTo` steps and locks/unlocks the plant's joints. An engaged brake holds its joint rigidly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import PassThrough
+
+from drake_hand.scenario import Scenario, ServoConfig
+from drake_hand.sensing.beams import BeamGeometry
+from drake_hand.sensing.encoders import QuantizedPositionSampler
+from drake_hand.sensing.tof_system import ToFSensorSystem
+from drake_hand.station.plant import add_hand_plant
+
+STATION_NAME = "hand_station"
+
+
+class MotorCommandLimiter(LeafSystem):
+    """Clamps motor commands to the servo's position limits and makes the spools' desired state.
+
+    Input `motor_position_command` (2, rad). Outputs `desired_state` (4: [theta_d; 0]) for the
+    plant's implicit-PD spools and `clamped` (2, 1 where the command was outside the limits).
+    """
+
+    def __init__(self, servo: ServoConfig):
+        super().__init__()
+        self._lo, self._hi = servo.position_limits
+        self.DeclareVectorInputPort("motor_position_command", 2)
+        self.DeclareVectorOutputPort("desired_state", 4, self._desired)
+        self.DeclareVectorOutputPort("clamped", 2, self._clamped)
+
+    def _command(self, context):
+        u = self.get_input_port(0).Eval(context)
+        return np.where(np.isfinite(u), u, 0.0)
+
+    def _desired(self, context, output: BasicVector):
+        u = np.clip(self._command(context), self._lo, self._hi)
+        output.SetFromVector(np.concatenate([u, np.zeros(2)]))
+
+    def _clamped(self, context, output: BasicVector):
+        u = self.get_input_port(0).Eval(context)
+        output.SetFromVector(((u < self._lo) | (u > self._hi) | ~np.isfinite(u)).astype(float))
+
+
+class ObjectPoseOutput(LeafSystem):
+    """Ground truth: the object's planar pose [x, y, theta] (m, rad) from the plant state."""
+
+    def __init__(self, plant, handles):
+        super().__init__()
+        self._plant = plant
+        self._body = handles.object_body
+        self._context = None
+        self.DeclareVectorInputPort("state", plant.num_multibody_states())
+        self.DeclareVectorOutputPort("pose_xytheta", 3, self._calc)
+        q_start = self._body.floating_positions_start()
+        self._q = slice(q_start, q_start + 7)
+
+    def _calc(self, context, output):
+        q = self.get_input_port(0).Eval(context)[self._q]  # [qw qx qy qz x y z]
+        w, x, y, z = q[:4]
+        theta = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        output.SetFromVector([q[4], q[5], theta])
+
+
+def MakeHandStation(scenario: Scenario, meshcat=None, hardware: bool = False, lcm=None):
+    """The hand station Diagram (simulated, or the LCM interface to the real hand).
+
+    hardware=True returns the interface to the driver process (drake_hand.hardware), with the
+    same `hand.*` ports and no `sim.*` ports; `lcm` is the DrakeLcm to use.
+    """
+    if hardware:
+        from drake_hand.hardware.interface import MakeHardwareInterface
+
+        return MakeHardwareInterface(scenario, meshcat=meshcat, lcm=lcm)
+    builder = DiagramBuilder()
+    plant, scene_graph, handles = add_hand_plant(builder, scenario)
+    plant.set_name("plant")
+    num_states = plant.num_multibody_states()
+
+    limiter = builder.AddNamedSystem("motor_command_limiter", MotorCommandLimiter(scenario.servo))
+    builder.Connect(limiter.GetOutputPort("desired_state"),
+                    plant.get_desired_state_input_port(handles.hand))
+    builder.ExportInput(limiter.get_input_port(0), "hand.motor_position_command")
+
+    brakes = builder.AddNamedSystem("brake_command", PassThrough(6))
+    builder.ExportInput(brakes.get_input_port(), "hand.brake_command")
+    builder.ExportOutput(brakes.get_output_port(), "sim.brake_command")
+
+    enc = scenario.encoders
+    joints = builder.AddNamedSystem("joint_encoders", QuantizedPositionSampler(
+        num_states, handles.joint_q_index, 2 ** enc.bits, enc.rate_hz))
+    builder.Connect(plant.get_state_output_port(), joints.get_input_port(0))
+    builder.ExportOutput(joints.get_output_port(0), "hand.joint_position_measured")
+
+    motors = builder.AddNamedSystem("motor_encoders", QuantizedPositionSampler(
+        num_states, handles.motor_q_index, scenario.servo.counts_per_revolution, enc.rate_hz))
+    builder.Connect(plant.get_state_output_port(), motors.get_input_port(0))
+    builder.ExportOutput(motors.get_output_port(0), "hand.motor_position_measured")
+
+    tof = builder.AddNamedSystem(
+        "tof_sensors", ToFSensorSystem(BeamGeometry.from_plant(plant, scene_graph, handles),
+                                       scenario.tof))
+    builder.Connect(scene_graph.get_query_output_port(), tof.get_input_port(0))
+    builder.ExportOutput(tof.GetOutputPort("range_measured"), "hand.tof_range_measured")
+    builder.ExportOutput(tof.GetOutputPort("status"), "hand.tof_status")
+
+    pose = builder.AddNamedSystem("object_pose", ObjectPoseOutput(plant, handles))
+    builder.Connect(plant.get_state_output_port(), pose.get_input_port(0))
+    builder.ExportOutput(pose.get_output_port(0), "sim.object_pose")
+    builder.ExportOutput(plant.get_state_output_port(), "sim.plant_state")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "sim.query_object")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "sim.contact_results")
+    builder.ExportOutput(tof.GetOutputPort("range_true"), "sim.tof_range_true")
+    builder.ExportOutput(tof.GetOutputPort("beam_origins"), "sim.tof_beam_origins")
+    builder.ExportOutput(tof.GetOutputPort("beam_hits"), "sim.tof_beam_hits")
+    builder.ExportOutput(limiter.GetOutputPort("clamped"), "sim.motor_command_clamped")
+
+    if meshcat is not None:
+        from drake_hand.station.visualization import add_station_visualization
+
+        add_station_visualization(builder, plant, scene_graph, tof, meshcat, scenario)
+
+    diagram = builder.Build()
+    diagram.set_name(STATION_NAME)
+    return diagram
+
+
+def station_plant(station):
+    """The MultibodyPlant inside a simulated station (None for the hardware interface)."""
+    return station.GetSubsystemByName("plant") if station.HasSubsystemNamed("plant") else None

@@ -1,0 +1,121 @@
+"""Meshcat layers of the station: hand and object, goal, ToF beams, contacts, top-down camera.
+
+Everything drawn here goes through Drake's own `Meshcat`, and everything that moves is set with
+`time_in_recording`, so that a headless run's `Meshcat.StaticHtml()` replay animates it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import (
+    Cylinder,
+    Meshcat,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    Rgba,
+    Role,
+)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+from pydrake.systems.framework import LeafSystem
+
+from drake_hand.models import object_half_height
+from drake_hand.scenario import Scenario
+
+GOAL_RGBA = Rgba(0.9, 0.1, 0.1, 0.45)
+BEAM_RGBA = Rgba(1.0, 0.0, 0.0, 1.0)
+TRUE_OBJECT_RGBA = (0.1, 0.75, 0.2, 1.0)
+ESTIMATE_RGBA = Rgba(0.15, 0.35, 0.95, 0.6)
+PARTICLE_RGBA = Rgba(1.0, 0.55, 0.0, 1.0)
+
+
+def top_down_camera(meshcat: Meshcat, center_xy=(0.0, 0.06), half_height: float = 0.2) -> None:
+    """An orthographic camera above the table looking down -z: +x right, +y up on screen.
+
+    The browser's orbit controls keep the camera aimed at the world origin, so the camera sits
+    straight above it (checked in headless Chromium: a camera offset in +y turns the view by
+    180 degrees) and the view window is shifted by `center_xy` instead.
+    """
+    R_WC = RotationMatrix(np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]))
+    aspect = 4.0 / 3.0
+    cx, cy = center_xy
+    meshcat.Set2dRenderMode(X_WC=RigidTransform(R_WC, [0.0, 0.0, 1.0]),
+                            xmin=cx - half_height * aspect, xmax=cx + half_height * aspect,
+                            ymin=cy - half_height, ymax=cy + half_height)
+
+
+def object_shape_geometry(shape):
+    """A pydrake Shape for the scenario's object shape (for drawing goal / estimate markers)."""
+    from pydrake.geometry import Box as DBox, Capsule as DCapsule, Sphere as DSphere
+
+    from drake_hand.scenario import Box, Capsule, Cylinder as SCylinder, Sphere
+
+    if isinstance(shape, SCylinder):
+        return Cylinder(shape.radius, shape.height)
+    if isinstance(shape, Box):
+        return DBox(*shape.size)
+    if isinstance(shape, Sphere):
+        return DSphere(shape.radius)
+    if isinstance(shape, Capsule):
+        return DCapsule(shape.radius, shape.length)
+    raise TypeError(f"unknown object shape {shape!r}")
+
+
+def draw_goal(meshcat: Meshcat, scenario: Scenario, path: str = "/drake/goal") -> None:
+    shape = scenario.object.shape
+    meshcat.SetObject(path, object_shape_geometry(shape), GOAL_RGBA)
+    gx, gy = scenario.object.goal_xy
+    meshcat.SetTransform(path, RigidTransform([gx, gy, object_half_height(shape)]))
+
+
+class BeamVisualizer(LeafSystem):
+    """Draws each ToF beam as a red segment from its module to its hit point (or 0 length).
+
+    Inputs `beam_origins` (24) and `beam_hits` (24), W frame, m. Each beam is a unit segment
+    along its own +z, posed and scaled per publish, so that recordings animate it.
+    """
+
+    def __init__(self, meshcat: Meshcat, num_beams: int = 8, period: float = 1 / 30,
+                 prefix: str = "/drake/tof", line_width: float = 3.0):
+        super().__init__()
+        self._meshcat = meshcat
+        self._n = num_beams
+        self._prefix = prefix
+        self.DeclareVectorInputPort("beam_origins", 3 * num_beams)
+        self.DeclareVectorInputPort("beam_hits", 3 * num_beams)
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._draw)
+        self.DeclareForcedPublishEvent(self._draw)
+        unit = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+        for k in range(num_beams):
+            meshcat.SetLine(f"{prefix}/beam{k}", unit, line_width, BEAM_RGBA)
+
+    def _draw(self, context):
+        o = self.get_input_port(0).Eval(context).reshape(-1, 3)
+        h = self.get_input_port(1).Eval(context).reshape(-1, 3)
+        t = context.get_time()
+        for k in range(self._n):
+            v = h[k] - o[k]
+            length = float(np.linalg.norm(v))
+            path = f"{self._prefix}/beam{k}"
+            R = (RotationMatrix.MakeFromOneVector(v / length, 2) if length > 1e-9
+                 else RotationMatrix())
+            self._meshcat.SetTransform(path, RigidTransform(R, o[k]), t)
+            self._meshcat.SetProperty(path, "scale", [1.0, 1.0, max(length, 1e-6)], t)
+            self._meshcat.SetProperty(path, "visible", length > 1e-9, t)
+
+
+def add_station_visualization(builder, plant, scene_graph, tof, meshcat: Meshcat,
+                              scenario: Scenario) -> None:
+    """Hand, object (green), goal (red), beams (red) and contacts, viewed from above."""
+    MeshcatVisualizer.AddToBuilder(
+        builder, scene_graph, meshcat,
+        MeshcatVisualizerParams(role=Role.kIllustration, prefix="visual"))
+    ContactVisualizer.AddToBuilder(
+        builder, plant, meshcat,
+        ContactVisualizerParams(newtons_per_meter=100.0, radius=0.002,
+                                prefix="contact_forces"))
+    beams = builder.AddNamedSystem("beam_visualizer", BeamVisualizer(meshcat))
+    builder.Connect(tof.GetOutputPort("beam_origins"), beams.get_input_port(0))
+    builder.Connect(tof.GetOutputPort("beam_hits"), beams.get_input_port(1))
+    draw_goal(meshcat, scenario)
+    top_down_camera(meshcat)
