@@ -35,3 +35,5 @@ lcm_url: ""
 status_channel: HAND_STATUS
 command_channel: HAND_COMMAND
 status_rate: 30.0
+# Hardware interface (Drake side): status older than this (s) is stale => hold motors, brakes on.
+status_max_age: 0.2

@@ -69,6 +69,9 @@ class HardwareConfig:
     status_channel: str = "HAND_STATUS"
     command_channel: str = "HAND_COMMAND"
     status_rate: float = 30.0  # Hz
+    # Hardware interface (drake_hand.hardware.interface): a status older than this is stale, s;
+    # while stale the interface holds the motors at their last measured positions, brakes on.
+    status_max_age: float = 0.2
 
     @property
     def current_limit_amps(self) -> float:
@@ -122,8 +125,8 @@ class HardwareConfig:
                     bad(f"{lo_name}[{i}]", lo[i], f"must be below {hi_name}[{i}] = {hi[i]}")
         if any(b not in (0, 1) for b in vec("safe_brakes", 6)):
             bad("safe_brakes", self.safe_brakes, "each must be 0 or 1")
-        for name in ("command_timeout", "status_rate", "board_stale_timeout", "servo_timeout_ms",
-                     "board_reconnect_min", "board_reconnect_max"):
+        for name in ("command_timeout", "status_rate", "status_max_age", "board_stale_timeout",
+                     "servo_timeout_ms", "board_reconnect_min", "board_reconnect_max"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 bad(name, v, "must be a positive number")

@@ -58,11 +58,16 @@ def plant_config(scenario: Scenario, time_step: float | None = None) -> Multibod
 
 def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
                    with_table: bool = True, time_step: float | None = None,
-                   object_collision: bool = True):
+                   object_collision: bool = True, finger_position_control: bool = False):
     """Adds plant + scene graph to `builder`, loads hand, table and object, finalizes.
 
     Returns (plant, scene_graph, HandHandles). The object's default pose is the scenario's
     initial pose, resting on the table; the finger joints and motors default to 0.
+
+    finger_position_control=True makes a kinematic-hand variant for models that replay
+    measured joint motion (e.g. the estimator's motion model): every finger joint gets a stiff
+    implicit-PD actuator (desired state input of the `hand` instance: [q6, motors2, v6, v2]),
+    and the tendons are left out.
     """
     plant, scene_graph = AddMultibodyPlant(plant_config(scenario, time_step), builder)
     parser = make_parser(plant)
@@ -72,7 +77,13 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
     if with_object:
         (obj,) = parser.AddModelsFromString(
             object_sdf(scenario.object, collision=object_collision), "sdf")
-    handles = _configure(plant, scenario, hand, obj, table)
+    if finger_position_control:
+        for name in JOINT_NAMES:
+            joint = plant.GetJointByName(name, hand)
+            actuator = plant.AddJointActuator(f"{name}_position", joint, 5.0)
+            actuator.set_controller_gains(PdControllerGains(p=20.0, d=0.5))
+    handles = _configure(plant, scenario, hand, obj, table,
+                         tendons=not finger_position_control)
     return plant, scene_graph, handles
 
 
@@ -86,13 +97,14 @@ def make_hand_plant(scenario: Scenario, **kwargs):
     return plant, scene_graph, handles, diagram
 
 
-def _configure(plant: MultibodyPlant, scenario: Scenario, hand, obj, table) -> HandHandles:
+def _configure(plant: MultibodyPlant, scenario: Scenario, hand, obj, table,
+               tendons: bool = True) -> HandHandles:
     joints = tuple(plant.GetJointByName(n, hand) for n in JOINT_NAMES)
     motors = tuple(plant.GetJointByName(n, hand) for n in MOTOR_NAMES)
     tendon = scenario.tendon
     servo = scenario.servo
     tendon_ids = []
-    for s, motor in enumerate(motors):
+    for s, motor in enumerate(motors if tendons else ()):
         finger = joints[3 * s: 3 * s + 3]
         # l = sum_i r_i q_i - r_s theta + r_s slack >= 0: the finger takes up what the spool winds.
         tendon_ids.append(plant.AddTendonConstraint(

@@ -1,0 +1,121 @@
+"""The particle filter's motion model (paper Sec. III-C): the object's expected displacement for
+the executed action, from a physics simulation of hand + object.
+
+`ObjectMotionModel` owns a small MultibodyPlant (its own Diagram, no visualizers) built by
+`add_hand_plant(..., finger_position_control=True)`: the finger joints follow a desired state
+with a stiff implicit PD, so the *measured* joint motion can be replayed without a controller
+(scripted motion, teleoperation and the MPPI controller alike). One call
+
+    displacement(q_prev, q_now, obj_xytheta, duration)
+
+places the object at the estimate (upright, resting on the table, at rest), the fingers at
+`q_prev`, drives the joints' desired positions linearly from `q_prev` to `q_now` over `duration`
+and returns the simulated object motion (dx, dy, dtheta).
+
+Two details keep it honest and cheap:
+  * If no joint moved by more than `still_threshold` (default ~1.5 encoder counts), nothing was
+    executed: the displacement is zero and no simulation runs (the common case while holding).
+  * The estimate is never exactly where the physics would be at rest (e.g. pads slightly
+    penetrating), so the object drifts even under a null action. `subtract_null_drift=True`
+    (default) also simulates the null action (q_prev held) and subtracts its drift, so only the
+    action's effect is propagated. Costs a second rollout when the hand moves.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_hand.scenario import Scenario
+
+__all__ = ["ObjectMotionModel"]
+
+
+class ObjectMotionModel:
+    """Hand + object + table plant stepped directly (EvalUniquePeriodicDiscreteUpdate)."""
+
+    def __init__(self, scenario: Scenario, time_step: float = 0.01,
+                 still_threshold: float | None = None, subtract_null_drift: bool = True):
+        from pydrake.systems.framework import DiagramBuilder
+
+        from drake_hand.station.plant import add_hand_plant, object_pose
+
+        self.scenario = scenario
+        self.time_step = float(time_step)
+        self.subtract_null_drift = subtract_null_drift
+        if still_threshold is None:
+            still_threshold = 1.5 * 2.0 * np.pi / 2 ** scenario.encoders.bits
+        self.still_threshold = float(still_threshold)
+        builder = DiagramBuilder()
+        plant, _, h = add_hand_plant(builder, scenario, time_step=self.time_step,
+                                     finger_position_control=True)
+        self.diagram = builder.Build()
+        self.plant, self.handles = plant, h
+        self.context = self.diagram.CreateDefaultContext()
+        self.pc = plant.GetMyMutableContextFromRoot(self.context)
+        self._object_pose = object_pose
+        self._desired = plant.get_desired_state_input_port(h.hand)
+        # Desired-state layout of the hand instance: actuators in JointActuatorIndex order
+        # (the two spools first, then the six finger position actuators), positions then
+        # velocities.
+        act = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(h.hand)]
+        names = [a.joint().name() for a in act]
+        self._nact = len(act)
+        self._finger_slots = np.array([names.index(j.name()) for j in h.joints])
+        self._u = np.zeros(2 * self._nact)
+        self._desired.FixValue(self.pc, self._u)
+        self._obj_q = h.object_body.floating_positions_start()
+        self.nq = plant.num_positions()
+        self.nv = plant.num_velocities()
+        self.calls = 0
+        self.rollouts = 0
+
+    def _start(self, q6, xytheta) -> None:
+        p, pc, h = self.plant, self.pc, self.handles
+        self.context.SetTime(0.0)
+        p.SetPositions(pc, np.zeros(self.nq))
+        p.SetVelocities(pc, np.zeros(self.nv))
+        for j, v in zip(h.joints, q6):
+            j.set_angle(pc, float(v))
+        x, y, th = (list(xytheta) + [0.0])[:3]
+        p.SetFreeBodyPose(pc, h.object_body, self._object_pose(self.scenario, (x, y), th))
+
+    def _object_xytheta(self) -> np.ndarray:
+        q = self.plant.GetPositions(self.pc)[self._obj_q: self._obj_q + 7]
+        w, x, y, z = q[:4]
+        th = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return np.array([q[4], q[5], th])
+
+    def _rollout(self, q_prev, q_now, xytheta, duration) -> np.ndarray:
+        p, pc = self.plant, self.pc
+        self._start(q_prev, xytheta)
+        start = self._object_xytheta()
+        n = max(1, int(round(duration / self.time_step)))
+        v = (q_now - q_prev) / (n * self.time_step)
+        u = self._u
+        u[:] = 0.0
+        for k in range(1, n + 1):
+            u[self._finger_slots] = q_prev + (q_now - q_prev) * (k / n)
+            u[self._nact + self._finger_slots] = v
+            self._desired.FixValue(pc, u)
+            nxt = p.EvalUniquePeriodicDiscreteUpdate(pc)
+            pc.SetDiscreteState(nxt.value())
+        self.rollouts += 1
+        d = self._object_xytheta() - start
+        d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
+        return d
+
+    def displacement(self, q_prev, q_now, xytheta, duration: float) -> np.ndarray:
+        """Expected object motion (dx, dy [m], dtheta [rad]) for joints q_prev -> q_now."""
+        self.calls += 1
+        q_prev = np.asarray(q_prev, float)
+        q_now = np.asarray(q_now, float)
+        if not (np.all(np.isfinite(q_prev)) and np.all(np.isfinite(q_now))):
+            return np.zeros(3)
+        if np.max(np.abs(q_now - q_prev)) <= self.still_threshold:
+            return np.zeros(3)
+        d = self._rollout(q_prev, q_now, xytheta, duration)
+        if self.subtract_null_drift:
+            d = d - self._rollout(q_prev, q_prev, xytheta, duration)
+        if not np.all(np.isfinite(d)):
+            return np.zeros(3)
+        return d

@@ -1,0 +1,63 @@
+"""Shared fixtures: scenarios and a small station harness."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from drake_hand.scenario import load_scenario
+from drake_hand.station.brakes import StationSimulator
+from drake_hand.station.station import MakeHandStation
+
+
+@pytest.fixture
+def scenario():
+    """The default scenario with the ToF noise and glitches off (deterministic geometry)."""
+    s = load_scenario()
+    s.tof.noise_std_mm = 0.0
+    s.tof.glitch_probability = 0.0
+    return s
+
+
+class StationHarness:
+    """A station with constant-value sources on its inputs that tests can change."""
+
+    def __init__(self, scenario, meshcat=None):
+        b = DiagramBuilder()
+        self.station = b.AddSystem(MakeHandStation(scenario, meshcat=meshcat))
+        self.motor = b.AddSystem(ConstantVectorSource(np.zeros(2)))
+        self.brake = b.AddSystem(ConstantVectorSource(np.ones(6)))
+        b.Connect(self.motor.get_output_port(), self.station.GetInputPort("hand.motor_position_command"))
+        b.Connect(self.brake.get_output_port(), self.station.GetInputPort("hand.brake_command"))
+        self.diagram = b.Build()
+        self.sim = StationSimulator(self.diagram, scenario)
+        self.sim.initialize()
+
+    def command(self, motor=None, brakes=None):
+        ctx = self.sim.context
+        if motor is not None:
+            self.motor.get_mutable_source_value(
+                self.motor.GetMyMutableContextFromRoot(ctx)).SetFromVector(motor)
+        if brakes is not None:
+            self.brake.get_mutable_source_value(
+                self.brake.GetMyMutableContextFromRoot(ctx)).SetFromVector(brakes)
+
+    def advance(self, dt):
+        self.sim.advance_to(self.sim.context.get_time() + dt)
+
+    def out(self, name):
+        return np.array(self.station.GetOutputPort(name).Eval(self.sim.station_context()))
+
+    def q(self):
+        """True finger joint angles (rad) from the plant."""
+        from drake_hand.station.plant import JOINT_NAMES
+
+        pc = self.sim.plant_context()
+        return np.array([self.sim.plant.GetJointByName(n).get_angle(pc) for n in JOINT_NAMES])
+
+
+@pytest.fixture
+def harness_factory():
+    return StationHarness

@@ -1,0 +1,58 @@
+"""The HTML replay written by `drake-hand sim`, opened in headless Chromium.
+
+Drake's static replay renders with software WebGL there; the screenshot must show the object's
+green where the object is (top-down camera) and the beams' red.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+WIDTH, HEIGHT = 1024, 768
+
+
+def screenshot(html: Path, png: Path, budget_ms: int = 8000) -> np.ndarray:
+    with tempfile.TemporaryDirectory() as profile:
+        subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}",
+                        f"--virtual-time-budget={budget_ms}", f"--window-size={WIDTH},{HEIGHT}",
+                        f"--screenshot={png}", html.resolve().as_uri()],
+                       check=True, capture_output=True, timeout=120)
+    import matplotlib.image as mpimg
+
+    return mpimg.imread(str(png))[..., :3]
+
+
+def world_to_pixel(xy, center=(0.0, 0.06), half_height=0.2, top_bar=48):
+    """Pixel (row, col) of a world point in the top-down camera (see top_down_camera)."""
+    h = HEIGHT - top_bar  # the page's header bar shifts the canvas down
+    scale = h / (2 * half_height)
+    col = WIDTH / 2 + (xy[0] - center[0]) * scale
+    row = top_bar + h / 2 - (xy[1] - center[1]) * scale
+    return int(row), int(col)
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (.ci/run installs it)")
+def test_sim_replay_shows_object_and_beams(tmp_path):
+    html = tmp_path / "replay.html"
+    r = subprocess.run([sys.executable, "-m", "drake_hand.cli", "sim", "--duration", "3.5",
+                        "--html", str(html)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    img = screenshot(html, tmp_path / "shot.png")
+    green = (img[..., 1] > 0.55) & (img[..., 0] < 0.6) & (img[..., 2] < 0.6)
+    red = (img[..., 0] > 0.8) & (img[..., 1] < 0.25) & (img[..., 2] < 0.25)
+    assert red.sum() > 50, "no beam pixels"
+    # The object (radius 40 mm) is where the simulation left it, near its initial pose.
+    row, col = world_to_pixel((-0.045, 0.045))
+    radius_px = int(0.02 / 0.4 * (HEIGHT - 48))
+    patch = green[row - radius_px: row + radius_px, col - radius_px: col + radius_px]
+    assert patch.mean() > 0.8, f"object colour fills {patch.mean():.0%} of its region"

@@ -1,0 +1,79 @@
+"""Physics sanity of the simulated station: tendon, springs, limits, brakes, object on table."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+FAR = "object: {initial_xy: [0.0, 0.25]}"  # out of the fingers' reach
+
+
+@pytest.fixture
+def far_scenario(scenario):
+    scenario.object.initial_xy = [0.0, 0.25]
+    return scenario
+
+
+def test_pulling_with_one_joint_free_flexes_only_that_joint(far_scenario, harness_factory):
+    h = harness_factory(far_scenario)
+    h.command(motor=[0.8, 0.8], brakes=[1, 0, 1, 1, 1, 0])  # left j1 and right j2 free
+    h.advance(1.0)
+    q = h.q()
+    r = far_scenario.tendon.moment_arms
+    rs = far_scenario.tendon.spool_radius
+    assert q[1] == pytest.approx(0.8 * rs / r[1], abs=0.03)
+    assert q[5] == pytest.approx(0.8 * rs / r[2], abs=0.03)
+    for i in (0, 2, 3, 4):
+        assert abs(q[i]) < 1e-6
+
+
+def test_releasing_the_tendon_lets_the_springs_extend_the_finger(far_scenario, harness_factory):
+    h = harness_factory(far_scenario)
+    h.command(motor=[1.5, 1.5], brakes=[0, 0, 0, 0, 0, 0])
+    h.advance(1.0)
+    assert h.q().sum() > 1.5  # flexed, shared among the joints
+    h.command(motor=[0.0, 0.0])
+    h.advance(1.5)
+    np.testing.assert_allclose(h.q(), 0.0, atol=0.02)
+
+
+def test_joint_limits_hold(far_scenario, harness_factory):
+    h = harness_factory(far_scenario)
+    h.command(motor=[6.0, 6.0], brakes=[1, 1, 0, 1, 1, 0])  # asks for far beyond 90 degrees
+    h.advance(1.5)
+    q = h.q()
+    assert np.all(q <= np.pi / 2 + 0.01)
+    assert q[2] > np.pi / 2 - 0.05
+
+
+def test_engaged_brake_holds_its_joint_under_tendon_load(far_scenario, harness_factory):
+    h = harness_factory(far_scenario)
+    h.command(motor=[0.6, 0.6], brakes=[0, 1, 1, 0, 1, 1])
+    h.advance(1.0)
+    held = h.q().copy()
+    # Engage every brake and pull hard: the tendon is loaded to the current limit, nothing moves.
+    h.command(motor=[3.0, 3.0], brakes=[1, 1, 1, 1, 1, 1])
+    h.advance(1.0)
+    np.testing.assert_allclose(h.q(), held, atol=1e-6)
+    motor = h.out("hand.motor_position_measured")
+    assert np.all(motor < 1.0)  # the servos stall against the locked finger
+
+
+def test_object_rests_when_untouched_and_slides_when_pushed(scenario, harness_factory):
+    h = harness_factory(scenario)
+    start = h.out("sim.object_pose")
+    h.advance(1.0)
+    np.testing.assert_allclose(h.out("sim.object_pose")[:2], start[:2], atol=1e-4)
+    # Sweep the left finger into the object with its proximal joint.
+    h.command(motor=[1.6, 0.0], brakes=[0, 1, 1, 1, 1, 1])
+    h.advance(1.5)
+    moved = np.linalg.norm(h.out("sim.object_pose")[:2] - start[:2])
+    assert moved > 0.005
+
+
+def test_brake_changes_are_applied_between_steps(far_scenario, harness_factory):
+    h = harness_factory(far_scenario)
+    h.command(brakes=[0, 1, 0, 1, 0, 1])
+    h.advance(0.05)
+    locked = [j.is_locked(h.sim.plant_context()) for j in h.sim.joints]
+    assert locked == [False, True, False, True, False, True]
