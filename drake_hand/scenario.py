@@ -167,8 +167,15 @@ class ControllerConfig:
     c1: float = 0.1
     c2: float = 200.0
     switch_threshold: float = 0.25
-    motor_noise_std: float = 0.3  # rad of the motor shaft per step
+    # rad of the motor shaft per horizon step (0.3 threw the object 30-50 mm per 0.2 s: a
+    # 0.3 rad spool step flexes a free joint by ~20 deg; see drake_hand/control/mppi.py).
+    motor_noise_std: float = 0.05
     rollout_time_step: float = 0.02
+    # Duration (s) of one MPPI horizon step (one action held), a multiple of
+    # rollout_time_step; horizon * horizon_step is the lookahead. The paper's 5 Hz period (0.2)
+    # does not fit 297 x 10 rollouts in real time on 2 cores; the controller executes the
+    # plan's first 1 / (rate_hz * horizon_step) steps over each control period.
+    horizon_step: float = 0.04
     workers: int = 2
     seed: int = 2
 
@@ -178,6 +185,8 @@ class TaskConfig:
     """The paper's task: success when the object is within `success_distance` of the goal."""
 
     success_distance: float = 0.001
+    # "x": the paper's test, the horizontal (x) distance to the goal; "xy": planar distance.
+    success_axis: str = "x"
     timeout_after_contact: float = 60.0
     approach_duration: float = 6.0
 
@@ -315,9 +324,11 @@ def validate(s: Scenario) -> None:
         raise ScenarioError(f"controller.horizon must be >= 1, got {c.horizon}")
     _positive("controller.lambda_", c.lambda_)
     _positive("controller.rollout_time_step", c.rollout_time_step)
+    _positive("controller.horizon_step", c.horizon_step)
     if c.workers < 1:
         raise ScenarioError(f"controller.workers must be >= 1, got {c.workers}")
     if not 0 <= c.switch_threshold < 1:
         raise ScenarioError(f"controller.switch_threshold must be in [0, 1), got {c.switch_threshold}")
     _positive("task.success_distance", s.task.success_distance)
+    _one_of("task.success_axis", s.task.success_axis, ("x", "xy"))
     _positive("task.timeout_after_contact", s.task.timeout_after_contact)

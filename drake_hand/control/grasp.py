@@ -146,5 +146,14 @@ def brake_sequence_to(scenario: Scenario, q_target, q_start=None, order=(2, 1, 0
     return steps
 
 
-__all__ = ["FingertipKinematics", "preset_grasp", "motor_angles_for", "brake_sequence_to",
+def pad_gaps(scenario: Scenario, q6, xy, kin: FingertipKinematics | None = None) -> np.ndarray:
+    """(2,) distance (m) from each pad's contact surface to the object's side, for an upright
+    round object with its axis at `xy`: <= 0 means touching (penetrating)."""
+    kin = kin or FingertipKinematics.make(scenario)
+    c = kin.pad_centers(np.asarray(q6, float))
+    d = np.linalg.norm(c - np.asarray(xy, float)[None, :2], axis=1)
+    return d - (planar_radius(scenario.object.shape) + PAD_RADIUS)
+
+
+__all__ = ["FingertipKinematics", "pad_gaps", "preset_grasp", "motor_angles_for", "brake_sequence_to",
            "planar_radius", "JOINT_NAMES"]

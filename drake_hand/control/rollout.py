@@ -4,7 +4,7 @@ the same model files as the station by `add_hand_plant`, usually with a coarser 
 A rollout starts from the *estimated* state (measured joint angles, measured motor angles, the
 estimated object (x, y, theta), upright and at rest, zero velocities), locks the braked joints of
 its brake configuration in the model's own context, and applies one motor command per horizon
-step (held for `step_duration` = one control period, i.e. `substeps` plant steps). It is stepped
+step (held for `step_duration` = controller.horizon_step, i.e. `substeps` plant steps). It is stepped
 directly with `EvalUniquePeriodicDiscreteUpdate` (no Simulator), and reports its cost terms:
 the number of fingertips not touching the object after each horizon step and the object's
 final (x, y).
@@ -50,7 +50,7 @@ class RolloutModel:
         c = scenario.controller
         self.scenario = scenario
         self.time_step = float(c.rollout_time_step if time_step is None else time_step)
-        self.step_duration = float(1.0 / c.rate_hz if step_duration is None else step_duration)
+        self.step_duration = float(c.horizon_step if step_duration is None else step_duration)
         self.substeps = max(1, int(round(self.step_duration / self.time_step)))
         builder = DiagramBuilder()
         plant, scene_graph, h = add_hand_plant(builder, scenario, time_step=self.time_step)

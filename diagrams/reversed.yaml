@@ -1,0 +1,5 @@
+# Beyond the paper: the task mirrored (start on the right, goal on the left).
+object:
+  shape: !Cylinder {radius: 0.04, height: 0.14}
+  initial_xy: [0.045, 0.045]
+  goal_xy: [-0.045, 0.045]

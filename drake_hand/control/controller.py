@@ -1,0 +1,250 @@
+"""`HybridMPPIController`: the paper's task controller (approach, then hybrid MPPI) as a LeafSystem.
+
+Inputs:  joint_position_measured (6, rad), motor_position_measured (2, rad),
+         object_pose_estimated (3: x, y, theta).
+Outputs: motor_position_command (2, rad), brake_command (6, 0/1),
+         diagnostics (DIAG_SIZE: see DIAG_* indices), predicted_object_displacement (2, m).
+
+Phases (diagnostics[DIAG_PHASE]):
+  0 APPROACH: from all joints at zero, follow brake_sequence_to(preset_grasp(initial pose)),
+    one joint per finger per stage (0.2 s hold, then `stage_duration` per stage, the motor
+    command ramped over `ramp_fraction` of the stage; the timing of station/scripted.py).
+  1 CLOSE: with the last stage's joints free, wind each finger's spool slowly until its pad
+    touches the object (kinematic check: measured joints + estimated object pose, pad_gaps), at
+    most `close_timeout` s.
+  2 MPPI: hybrid MPPI at controller.rate_hz; the time of the switch (first contact) is
+    diagnostics[DIAG_T_CONTACT] (-1 before).
+
+Every decision is a periodic unrestricted update at controller.rate_hz; ALL mutable controller
+state (phase, nominal sequences, current configuration, the executing plan, RNG counter, ...) is
+one abstract-state `ControllerState`. The only thing on `self` is the rollout engine
+(RolloutPool, worker processes) and immutable configuration.
+
+The MPPI horizon step is controller.horizon_step (0.04 s by default), shorter than the control
+period (0.2 s): over one period the motor command follows the chosen plan's first
+period/horizon_step steps (a zero-order hold on each), and the warm start shifts every
+configuration's sequence by that many steps (with horizon_step = period this is the paper's
+"execute the first action, shift by one").
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import time
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+
+from drake_hand.control.grasp import (FingertipKinematics, brake_sequence_to, pad_gaps,
+                                      preset_grasp)
+from drake_hand.control.mppi import HybridMPPI, MPPIParams
+from drake_hand.control.rollout import BRAKE_CONFIGS, NUM_CONFIGS, RolloutPool
+from drake_hand.scenario import Scenario
+
+PHASE_APPROACH, PHASE_CLOSE, PHASE_MPPI = 0, 1, 2
+DIAG_CONFIG = 0
+DIAG_COSTS = slice(1, 10)
+DIAG_DECISION_MS = 10
+DIAG_PHASE = 11
+DIAG_T_CONTACT = 12
+DIAG_GOAL_DISTANCE = 13  # from the estimated pose, m
+DIAG_SIZE = 14
+
+
+@dc.dataclass
+class ControllerState:
+    phase: int = PHASE_APPROACH
+    t_plan: float = 0.0  # time at which `plan` starts
+    plan: np.ndarray = dc.field(default_factory=lambda: np.zeros((1, 2)))  # (n, 2) motor cmds
+    brakes: np.ndarray = dc.field(default_factory=lambda: np.ones(6))
+    nominals: np.ndarray | None = None  # (K, T, 2)
+    config: int = -1
+    rng_counter: int = 0
+    close_motor: np.ndarray = dc.field(default_factory=lambda: np.zeros(2))
+    t_close: float = -1.0
+    t_contact: float = -1.0
+    predicted_dxy: np.ndarray = dc.field(default_factory=lambda: np.zeros(2))
+    diagnostics: np.ndarray = dc.field(default_factory=lambda: np.r_[-1.0, np.full(9, np.nan),
+                                                                     0.0, 0.0, -1.0, np.nan])
+
+
+class HybridMPPIController(LeafSystem):
+    """See the module docstring. `HybridMPPIController(scenario)` builds its own rollout pool
+    (scenario.controller.workers processes); pass `rollouts=` to share one, `workers=` to override,
+    `skip_approach=True` to start in the MPPI phase (tests, mid-task starts)."""
+
+    def __init__(self, scenario: Scenario, rollouts: RolloutPool | None = None,
+                 workers: int | None = None, skip_approach: bool = False,
+                 stage_duration: float = 1.0, ramp_fraction: float = 0.6,
+                 close_rate: float = 0.25, close_timeout: float = 3.0,
+                 contact_tolerance: float = 0.001):
+        super().__init__()
+        self._scenario = scenario
+        c = scenario.controller
+        self._period = 1.0 / c.rate_hz
+        self._rollouts = rollouts or RolloutPool(scenario, workers=workers)
+        self._owns_rollouts = rollouts is None
+        self._params = MPPIParams.from_scenario(scenario)
+        self._mppi = HybridMPPI(self._params, scenario.object.goal_xy)
+        self._step = self._rollouts.step_duration
+        self._steps_per_period = max(1, int(round(self._period / self._step)))
+        self._seed = c.seed
+        self._kin = FingertipKinematics.make(scenario)
+        q_grasp = preset_grasp(scenario, kin=self._kin)
+        self._approach = brake_sequence_to(scenario, q_grasp)
+        self._stage = stage_duration
+        self._ramp = ramp_fraction * stage_duration
+        self._t0 = 0.2
+        self._close_rate = close_rate
+        self._close_timeout = close_timeout
+        self._tol = contact_tolerance
+        self._lo, self._hi = scenario.servo.position_limits
+        self._skip_approach = skip_approach
+
+        self._q_in = self.DeclareVectorInputPort("joint_position_measured", 6)
+        self._m_in = self.DeclareVectorInputPort("motor_position_measured", 2)
+        self._o_in = self.DeclareVectorInputPort("object_pose_estimated", 3)
+        init = ControllerState(phase=PHASE_MPPI if skip_approach else PHASE_APPROACH)
+        self._state = self.DeclareAbstractState(AbstractValue.Make(init))
+        self.DeclareVectorOutputPort("motor_position_command", 2, self._calc_motor,
+                                     {self.time_ticket(), self.abstract_state_ticket(self._state)})
+        self.DeclareVectorOutputPort("brake_command", 6, self._calc_brakes,
+                                     {self.abstract_state_ticket(self._state)})
+        self.DeclareVectorOutputPort("diagnostics", DIAG_SIZE, self._calc_diag,
+                                     {self.abstract_state_ticket(self._state)})
+        self.DeclareVectorOutputPort("predicted_object_displacement", 2, self._calc_pred,
+                                     {self.abstract_state_ticket(self._state)})
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, 0.0, self._update)
+
+    # ------------------------------------------------------------------ accessors
+    @property
+    def rollouts(self) -> RolloutPool:
+        return self._rollouts
+
+    def close(self) -> None:
+        if self._owns_rollouts:
+            self._rollouts.close()
+
+    def get_state(self, context) -> ControllerState:
+        return context.get_abstract_state(self._state).get_value()
+
+    # ------------------------------------------------------------------ outputs
+    def _calc_motor(self, context, out: BasicVector):
+        s = self.get_state(context)
+        k = int(np.floor((context.get_time() - s.t_plan) / self._step + 1e-9))
+        k = min(max(k, 0), len(s.plan) - 1)
+        out.SetFromVector(s.plan[k])
+
+    def _calc_brakes(self, context, out):
+        out.SetFromVector(self.get_state(context).brakes)
+
+    def _calc_diag(self, context, out):
+        out.SetFromVector(self.get_state(context).diagnostics)
+
+    def _calc_pred(self, context, out):
+        out.SetFromVector(self.get_state(context).predicted_dxy)
+
+    # ------------------------------------------------------------------ update
+    def _update(self, context, state):
+        old = self.get_state(context)
+        s = dc.replace(old)
+        s.diagnostics = old.diagnostics.copy()
+        t = context.get_time()
+        q = np.array(self._q_in.Eval(context))
+        m = np.array(self._m_in.Eval(context))
+        obj = np.array(self._o_in.Eval(context))
+        if s.phase == PHASE_APPROACH:
+            self._approach_step(s, t)
+        if s.phase == PHASE_CLOSE:
+            self._close_step(s, t, q, m, obj)
+        if s.phase == PHASE_MPPI:
+            self._mppi_step(s, t, q, m, obj)
+        s.diagnostics[DIAG_PHASE] = s.phase
+        s.diagnostics[DIAG_T_CONTACT] = s.t_contact
+        s.diagnostics[DIAG_GOAL_DISTANCE] = np.linalg.norm(
+            obj[:2] - np.asarray(self._scenario.object.goal_xy))
+        state.get_mutable_abstract_state(self._state).set_value(s)
+        return EventStatus.Succeeded()
+
+    def _approach_step(self, s: ControllerState, t: float) -> None:
+        """Open-loop stage schedule; builds this period's (ramped) motor plan."""
+        n = self._steps_per_period
+        times = t + self._step * np.arange(n)
+        plan = np.zeros((n, 2))
+        brakes = np.ones(6)
+        end = self._t0 + len(self._approach) * self._stage
+        if t >= end - 1e-9:
+            s.phase = PHASE_CLOSE
+            s.t_close = t
+            s.close_motor = self._approach[-1][0].copy()
+            return
+        for i, ti in enumerate(times):
+            k = int(np.floor((ti - self._t0) / self._stage + 1e-9))
+            if k < 0:
+                continue
+            k = min(k, len(self._approach) - 1)
+            prev = self._approach[k - 1][0] if k > 0 else np.zeros(2)
+            target, b = self._approach[k]
+            a = np.clip((ti - self._t0 - k * self._stage) / self._ramp, 0.0, 1.0)
+            plan[i] = prev + a * (target - prev)
+            brakes = b
+        k_now = int(np.floor((t - self._t0) / self._stage + 1e-9))
+        s.brakes = self._approach[min(k_now, len(self._approach) - 1)][1].copy() \
+            if k_now >= 0 else np.ones(6)
+        s.plan, s.t_plan = plan, t
+
+    def _close_step(self, s: ControllerState, t, q, m, obj) -> None:
+        gaps = pad_gaps(self._scenario, q, obj[:2], kin=self._kin)
+        touching = gaps <= self._tol
+        if touching.all() or t - s.t_close >= self._close_timeout:
+            s.phase = PHASE_MPPI
+            s.t_contact = t
+            return
+        s.brakes = self._approach[-1][1].copy()
+        n = self._steps_per_period
+        dm = self._close_rate * self._step * np.arange(1, n + 1)[:, None] * (~touching)[None, :]
+        plan = np.clip(s.close_motor[None, :] + dm, self._lo, self._hi)
+        s.close_motor = plan[-1].copy()
+        s.plan, s.t_plan = plan, t
+
+    def _mppi_step(self, s: ControllerState, t, q, m, obj) -> None:
+        t0 = time.perf_counter()
+        if s.t_contact < 0:
+            s.t_contact = t
+        if s.nominals is None:
+            # Hold the last command (or the measured motors) in every configuration.
+            start = s.plan[-1] if s.plan.shape[0] > 0 and np.any(s.plan) else m
+            s.nominals = self._mppi.initial_nominals(start)
+        x0 = self._rollouts.start_state(q, m, obj)
+        rng = np.random.default_rng([self._seed, s.rng_counter])
+        s.rng_counter += 1
+        res = self._mppi.plan(s.nominals, s.config, lambda i, a: self._rollouts.run(x0, i, a), rng)
+        n = self._steps_per_period
+        s.config = res.config
+        s.plan = res.sequence[:n].copy()
+        s.t_plan = t
+        s.brakes = BRAKE_CONFIGS[res.config].copy()
+        s.nominals = self._mppi_shift(res.nominals)
+        pred = res.predicted_xy[res.config, min(n, len(res.sequence)) - 1]
+        s.predicted_dxy = (pred - obj[:2]) if np.all(np.isfinite(pred)) else np.zeros(2)
+        s.diagnostics[DIAG_CONFIG] = res.config
+        s.diagnostics[DIAG_COSTS] = res.config_costs
+        s.diagnostics[DIAG_DECISION_MS] = (time.perf_counter() - t0) * 1e3
+
+    def _mppi_shift(self, nominals):
+        from drake_hand.control.mppi import shift
+
+        return shift(nominals, self._steps_per_period)
+
+
+def make_controller(scenario: Scenario, **kwargs) -> HybridMPPIController:
+    """The controller for a scenario (same as the constructor; kept for symmetry with the
+    station factory)."""
+    return HybridMPPIController(scenario, **kwargs)
+
+
+__all__ = ["HybridMPPIController", "ControllerState", "make_controller", "PHASE_APPROACH",
+           "PHASE_CLOSE", "PHASE_MPPI", "DIAG_SIZE", "DIAG_CONFIG", "DIAG_COSTS",
+           "DIAG_DECISION_MS", "DIAG_PHASE", "DIAG_T_CONTACT", "DIAG_GOAL_DISTANCE",
+           "NUM_CONFIGS"]

@@ -1,0 +1,183 @@
+"""Hybrid MPPI (paper section III-D), pure numpy.
+
+The action is (motor commands (2,), brakes (6,)); only the 9 brake configurations with exactly
+one brake off per finger are used (rollout.BRAKE_CONFIGS). Every action sequence keeps one brake
+configuration over the whole horizon. Per configuration k there is a nominal motor sequence
+(T, 2) (the warm start); `samples / 9` sequences are drawn around it with Gaussian motor noise
+(clipped to the servo's position limits; sample 0 of each configuration is the nominal itself)
+and rolled out; the cost-weighted average per configuration, with weights
+exp(-(J - min J) / lambda) taken over that configuration's samples, becomes its new nominal.
+
+Configuration cost (decided here): the cost of rolling out the configuration's *averaged*
+sequence when the caller provides that rollout (`HybridMPPI.plan` does: 9 extra rollouts, ~3% of
+the budget) -- that is the sequence that would actually be executed; without it, the minimum
+sample cost of the configuration (`config_costs_from_samples`, which is what the average
+approaches for small lambda).
+
+Selection: first decision, the cheapest configuration; afterwards switch only when another
+configuration is at least `switch_threshold` (phi = 25%) cheaper than the current one, i.e.
+J_other <= (1 - phi) * J_current.
+
+Cost of a trajectory: J = c1 * sum_{t=1..T} (fingertips not touching the object after step t)
++ c2 * |x_goal - x_T| (planar Euclidean distance in metres of the object's final position).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+from typing import Callable
+
+import numpy as np
+
+NUM_CONFIGS = 9
+
+
+@dc.dataclass
+class MPPIParams:
+    samples: int = 297
+    horizon: int = 10
+    lambda_: float = 0.1
+    c1: float = 0.1
+    c2: float = 200.0
+    switch_threshold: float = 0.25
+    noise_std: float = 0.05
+    lo: float = -0.5
+    hi: float = 12.0
+    num_configs: int = NUM_CONFIGS
+
+    @staticmethod
+    def from_scenario(scenario) -> "MPPIParams":
+        c = scenario.controller
+        lo, hi = scenario.servo.position_limits
+        return MPPIParams(samples=c.samples, horizon=c.horizon, lambda_=c.lambda_, c1=c.c1,
+                          c2=c.c2, switch_threshold=c.switch_threshold,
+                          noise_std=c.motor_noise_std, lo=lo, hi=hi)
+
+    @property
+    def per_config(self) -> int:
+        return max(1, self.samples // self.num_configs)
+
+
+def trajectory_cost(not_in_contact, final_xy, goal_xy, c1: float, c2: float) -> np.ndarray:
+    """J per trajectory: not_in_contact (n, T) counts (0..2), final_xy (n, 2) metres."""
+    miss = np.atleast_2d(np.asarray(not_in_contact, float))
+    d = np.linalg.norm(np.atleast_2d(final_xy) - np.asarray(goal_xy, float)[None, :2], axis=1)
+    return c1 * miss.sum(axis=1) + c2 * d
+
+
+def sample_sequences(nominals, per_config: int, noise_std: float, lo: float, hi: float,
+                     rng: np.random.Generator):
+    """nominals (K, T, 2) -> (config_idx (K*per_config,), actions (K*per_config, T, 2)).
+
+    Sample 0 of every configuration is its nominal (noise-free); all are clipped to [lo, hi].
+    """
+    nominals = np.asarray(nominals, float)
+    K, T, m = nominals.shape
+    noise = rng.normal(0.0, noise_std, size=(K, per_config, T, m))
+    noise[:, 0] = 0.0
+    actions = np.clip(nominals[:, None] + noise, lo, hi)
+    config_idx = np.repeat(np.arange(K), per_config)
+    return config_idx, actions.reshape(K * per_config, T, m)
+
+
+def weighted_average(actions, costs, config_idx, num_configs: int, lambda_: float):
+    """Per-configuration MPPI average: returns (averaged (K, T, m), min cost (K,),
+    weighted mean cost (K,)); configurations without samples get NaN."""
+    actions = np.asarray(actions, float)
+    costs = np.asarray(costs, float)
+    config_idx = np.asarray(config_idx)
+    K = num_configs
+    avg = np.full((K,) + actions.shape[1:], np.nan)
+    jmin = np.full(K, np.inf)
+    jmean = np.full(K, np.nan)
+    for k in range(K):
+        sel = config_idx == k
+        if not sel.any():
+            continue
+        j = costs[sel]
+        w = np.exp(-(j - j.min()) / lambda_)
+        w /= w.sum()
+        avg[k] = np.tensordot(w, actions[sel], axes=1)
+        jmin[k] = j.min()
+        jmean[k] = w @ j
+    return avg, jmin, jmean
+
+
+def config_costs_from_samples(costs, config_idx, num_configs: int = NUM_CONFIGS) -> np.ndarray:
+    """The fallback configuration cost: the minimum sample cost per configuration."""
+    out = np.full(num_configs, np.inf)
+    for k in range(num_configs):
+        sel = np.asarray(config_idx) == k
+        if sel.any():
+            out[k] = np.min(np.asarray(costs)[sel])
+    return out
+
+
+def select_configuration(config_costs, current: int, switch_threshold: float) -> int:
+    """The hybrid selection rule. current < 0 means no decision yet (take the cheapest)."""
+    c = np.asarray(config_costs, float)
+    best = int(np.argmin(c))
+    if current < 0 or not np.isfinite(c[current]):
+        return best
+    if c[best] <= (1.0 - switch_threshold) * c[current] and best != current:
+        return best
+    return int(current)
+
+
+def shift(nominals, steps: int = 1) -> np.ndarray:
+    """Warm start: drop the first `steps` actions of every sequence, repeat the last one."""
+    nominals = np.asarray(nominals, float)
+    T = nominals.shape[1]
+    steps = min(max(0, int(steps)), T)
+    if steps == 0:
+        return nominals.copy()
+    tail = np.repeat(nominals[:, -1:], steps, axis=1)
+    return np.concatenate([nominals[:, steps:], tail], axis=1)
+
+
+@dc.dataclass
+class PlanResult:
+    config: int  # chosen configuration
+    sequence: np.ndarray  # (T, 2) its averaged motor sequence
+    nominals: np.ndarray  # (K, T, 2) all averaged sequences (not yet shifted)
+    config_costs: np.ndarray  # (K,)
+    sample_costs: np.ndarray  # (N,)
+    predicted_xy: np.ndarray  # (K, T, 2) object (x, y) along each averaged rollout (NaN if none)
+
+
+RolloutFn = Callable[[np.ndarray, np.ndarray], tuple]  # (config_idx, actions) -> (miss, xy)
+
+
+class HybridMPPI:
+    """One hybrid-MPPI decision given a batch rollout function (stateless; state is passed in).
+
+    `rollout(config_idx (n,), actions (n, T, 2))` returns (not_in_contact (n, T),
+    object_xy (n, T, 2)).
+    """
+
+    def __init__(self, params: MPPIParams, goal_xy):
+        self.p = params
+        self.goal = np.asarray(goal_xy, float)[:2]
+
+    def initial_nominals(self, motors) -> np.ndarray:
+        """Every configuration's sequence holds the given motor angles."""
+        m = np.clip(np.asarray(motors, float), self.p.lo, self.p.hi)
+        return np.tile(m, (self.p.num_configs, self.p.horizon, 1))
+
+    def plan(self, nominals, current: int, rollout: RolloutFn, rng: np.random.Generator,
+             evaluate_averages: bool = True) -> PlanResult:
+        p = self.p
+        idx, acts = sample_sequences(nominals, p.per_config, p.noise_std, p.lo, p.hi, rng)
+        miss, xy = rollout(idx, acts)
+        costs = trajectory_cost(miss, xy[:, -1], self.goal, p.c1, p.c2)
+        avg, jmin, _ = weighted_average(acts, costs, idx, p.num_configs, p.lambda_)
+        avg = np.clip(avg, p.lo, p.hi)
+        pred = np.full((p.num_configs, p.horizon, 2), np.nan)
+        if evaluate_averages:
+            am, axy = rollout(np.arange(p.num_configs), avg)
+            cfg_costs = trajectory_cost(am, axy[:, -1], self.goal, p.c1, p.c2)
+            pred = axy
+        else:
+            cfg_costs = jmin
+        k = select_configuration(cfg_costs, current, p.switch_threshold)
+        return PlanResult(k, avg[k].copy(), avg, cfg_costs, costs, pred)

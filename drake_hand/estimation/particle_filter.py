@@ -1,0 +1,436 @@
+"""The particle filter (paper Sec. III-C, IV-A/B) as a Drake LeafSystem: `ParticleFilterEstimator`.
+
+State x = (x, y) of the object's axis in W [m] (`estimator.state: xy`, the paper's) or
+(x, y, theta) (`xytheta`). Every 1 / update_rate_hz s (periodic unrestricted update):
+
+1. motion model: every particle moves by the expected object displacement for the executed
+   action plus zero-mean Gaussian noise (`motion_noise_std`, applied at every update: holding
+   still is an action too, and the noise keeps the filter from collapsing). The displacement is
+   the `predicted_object_displacement` input (2, m per control period, e.g. the MPPI's) scaled to
+   the update period when that port is connected, otherwise `ObjectMotionModel` (motion_model.py)
+   replays the measured joint motion since the last update in a hand + object plant, started at
+   the current estimate.
+2. sensor model (exactly the paper's, `pf_core.beam_log_likelihood`): z*_ij from the hand's
+   forward kinematics at the MEASURED joints (a private hand + table plant), the object's shape
+   cast at every particle pose (one vectorized call, particles x beams) with the one ray caster
+   (`drake_hand.geometry.raycast`, as the simulated sensor), min with the hand-geometry hits
+   (other finger, palm); misses and hits beyond the module's no-target distance read 255
+   (z_max), hits closer than its minimum range read the minimum range (as the device reports).
+   Tactile mode truncates measured and expected readings at d_tact_max (18 mm).
+   Bad readings (NaN, inf, < 0, > z_max) are skipped per beam and counted.
+3. particles whose footprint would penetrate a fingertip pad (circle of PAD_RADIUS about the
+   module-arc centre) or a finger link (planar box) by more than PENETRATION_TOLERANCE get zero
+   weight (`reject_penetrating`).
+4. systematic resampling when ESS < resample_ess_fraction * N, followed by a small roughening
+   jitter (`roughening_std`, default 0.1 mm; see the report in tests/test_particle_filter.py).
+   If every weight vanishes, the particles are re-initialised around the last estimate
+   (initial_std) and a warning is logged.
+
+`fiducial` mode is the paper's ground-truth baseline: it reads `object_pose_true` (the only
+mode that does) and reports it plus Gaussian noise of `fiducial_noise_std`.
+
+All mutable data (particles, log-weights, previous joints, counters, RNG step counter) is in the
+Context's abstract state; the system keeps only constant models and scratch plant contexts.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import logging
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+
+from drake_hand.control.grasp import PAD_RADIUS, FingertipKinematics, planar_radius
+from drake_hand.estimation.pf_core import (
+    beam_log_likelihood,
+    effective_sample_size,
+    systematic_resample,
+    tactile_truncate,
+    validate_readings,
+    weighted_mean_cov,
+)
+from drake_hand.geometry.raycast import cast, ray_box, ray_cylinder
+from drake_hand.models import object_half_height
+from drake_hand.scenario import Scenario
+from drake_hand.sensing.beams import BeamGeometry, object_target
+
+__all__ = ["ParticleFilterEstimator", "PFState", "make_estimator", "ESTIMATOR_NAME",
+           "PENETRATION_TOLERANCE"]
+
+log = logging.getLogger(__name__)
+
+ESTIMATOR_NAME = "estimator"
+NUM_JOINTS = 6
+NUM_BEAMS = 8
+# A particle "penetrates" when its footprint overlaps a pad or link by more than this (m). The
+# PDMS pads are compliant and the preset grasp squeezes by 2 mm, so a true pose overlaps the
+# rigid pad model by a few mm.
+PENETRATION_TOLERANCE = 0.004
+
+
+@dc.dataclass(frozen=True)
+class PFState:
+    """The estimator's abstract state (never mutated in place: every update makes a new one)."""
+
+    particles: np.ndarray  # (N, D)
+    log_w: np.ndarray  # (N,) normalised log-weights (log-sum-exp = 0)
+    mean: np.ndarray  # (3,) x, y, theta
+    cov: np.ndarray  # (3, 3)
+    q_prev: np.ndarray  # (6,) measured joints at the last update (NaN before the first)
+    step: int = 0  # updates done (also the RNG stream index)
+    rejected: int = 0  # cumulative rejected beam readings
+    resamples: int = 0
+    reinits: int = 0
+    penetrating: int = 0  # particles zeroed by the penetration check at the last update
+    ess: float = 0.0
+    last_displacement: np.ndarray = dc.field(default_factory=lambda: np.zeros(3))
+
+
+class ParticleFilterEstimator(LeafSystem):
+    """Object pose particle filter. See the module docstring.
+
+    Inputs: `joint_position_measured` (6, rad), `tof_range_measured` (8, mm),
+    `predicted_object_displacement` (2, m per control period; optional), `object_pose_true`
+    (3: x, y, theta; read only in fiducial mode).
+    Outputs: `object_pose_estimated` (3), `object_pose_covariance` (9, row-major 3x3),
+    `particles` (abstract (N, D) array), `rejected_readings` (1), `effective_sample_size` (1).
+    """
+
+    def __init__(self, scenario: Scenario, *, motion_model=None, roughening_std=None,
+                 update_offset: float = 1e-3, initial_pose=None):
+        super().__init__()
+        from drake_hand.station.plant import make_hand_plant
+
+        cfg = scenario.estimator
+        self._scenario = scenario
+        self._cfg = cfg
+        self.mode = cfg.sensing
+        self.N = int(cfg.num_particles)
+        self.D = 2 if cfg.state == "xy" else 3
+        self.period = 1.0 / cfg.update_rate_hz
+        self._control_period = 1.0 / scenario.controller.rate_hz
+        obj = scenario.object
+        self._initial_pose = np.array(
+            list(obj.initial_xy) + [obj.initial_theta] if initial_pose is None else initial_pose,
+            float)
+        self._z_obj = object_half_height(obj.shape)
+        self._radius = planar_radius(obj.shape)
+        self._init_std = np.asarray(cfg.initial_std, float)[: self.D]
+        self._motion_std = np.asarray(cfg.motion_noise_std, float)[: self.D]
+        self._rough_std = (np.array([1e-4, 1e-4, 1e-3]) if roughening_std is None
+                           else np.broadcast_to(np.asarray(roughening_std, float), (3,)))[: self.D]
+        tof = scenario.tof
+        self._min_range = float(tof.min_range_mm)
+        self._no_target_beyond = float(min(tof.no_target_beyond_mm, tof.max_range_mm))
+
+        # Private hand + table plant (no object) for the beams' forward kinematics.
+        plant, sg, h, diagram = make_hand_plant(scenario, with_object=False, with_table=True)
+        self._plant, self._hand_diagram, self._h = plant, diagram, h
+        self._pctx = plant.CreateDefaultContext()  # scratch (overwritten per call)
+        self._beams = BeamGeometry.from_plant(plant, sg, h)
+        self._obj_target = object_target(obj.shape)
+        # Penetration model: pads (module-arc centres on the tips) and the finger link boxes.
+        kin = FingertipKinematics.make(scenario)
+        self._tip_bodies = [plant.GetBodyByName(f"{s}_tip", h.hand) for s in ("left", "right")]
+        self._pad_in_tip = kin.pad_center_in_tip
+        self._link_idx, self._link_half = [], []
+        for k, t in enumerate(self._beams.targets):
+            body = plant.get_body(self._beams.target_bodies[k])
+            if (t.kind == "box" and body.model_instance() == h.hand
+                    and "spool" not in body.name()):
+                self._link_idx.append(k)
+                self._link_half.append(0.5 * np.array(t.dims[:2]))
+        # Hand-geometry casting batched by kind (one ray_box / ray_cylinder call each).
+        kinds = np.array([t.kind for t in self._beams.targets])
+        groups = np.array([t.group for t in self._beams.targets])
+        self._box_idx = np.flatnonzero(kinds == "box")
+        self._cyl_idx = np.flatnonzero(kinds == "cylinder")
+        self._other_idx = np.flatnonzero((kinds != "box") & (kinds != "cylinder"))
+        dims = [t.dims for t in self._beams.targets]
+        self._box_size = np.array([dims[k] for k in self._box_idx]).reshape(-1, 3).T[:, :, None]
+        cyl = np.array([dims[k] for k in self._cyl_idx]).reshape(-1, 2)
+        self._cyl_r, self._cyl_l = cyl[:, 0:1], cyl[:, 1:2]
+        # (K, 8) True where target k is the beam's own fingertip (ignored, as in the sensor).
+        self._excluded = groups[:, None] == self._beams.sensor_groups[None, :]
+        self._link_idx = np.array(self._link_idx, int)
+        self._link_half = np.array(self._link_half).reshape(-1, 2)
+
+        self._motion = motion_model
+        if self._motion is None and self.mode != "fiducial":
+            from drake_hand.estimation.motion_model import ObjectMotionModel
+
+            self._motion = ObjectMotionModel(scenario)
+
+        # Ports.
+        self._q_port = self.DeclareVectorInputPort("joint_position_measured", NUM_JOINTS)
+        self._z_port = self.DeclareVectorInputPort("tof_range_measured", NUM_BEAMS)
+        self._disp_port = self.DeclareVectorInputPort("predicted_object_displacement", 2)
+        self._true_port = self.DeclareVectorInputPort("object_pose_true", 3)
+        self._state_idx = self.DeclareAbstractState(AbstractValue.Make(self.initial_state(0)))
+        ticket = {self.abstract_state_ticket(self._state_idx)}
+        self.DeclareVectorOutputPort("object_pose_estimated", 3, self._calc_pose,
+                                     prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("object_pose_covariance", 9, self._calc_cov,
+                                     prerequisites_of_calc=ticket)
+        self.DeclareAbstractOutputPort(
+            "particles", lambda: AbstractValue.Make(np.zeros((self.N, self.D))),
+            self._calc_particles, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("rejected_readings", 1, self._calc_rejected,
+                                     prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("effective_sample_size", 1, self._calc_ess,
+                                     prerequisites_of_calc=ticket)
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._on_init)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self.period, update_offset, self._on_update)
+
+    # ------------------------------------------------------------------ pure filter API
+    def initial_state(self, reinits: int = 0, around=None, base: PFState | None = None) -> PFState:
+        """Particles ~ N(around (default: the scenario's initial pose), initial_std)."""
+        center = self._initial_pose if around is None else np.asarray(around, float)
+        rng = np.random.default_rng([self._cfg.seed, 1_000_003, reinits,
+                                     0 if base is None else base.step])
+        particles = center[: self.D] + rng.normal(size=(self.N, self.D)) * self._init_std
+        log_w = np.full(self.N, -np.log(self.N))
+        mean, cov = self._moments(particles, np.full(self.N, 1.0 / self.N))
+        kw = {} if base is None else dict(step=base.step, rejected=base.rejected,
+                                           resamples=base.resamples, q_prev=base.q_prev)
+        kw.setdefault("q_prev", np.full(NUM_JOINTS, np.nan))
+        return PFState(particles=particles, log_w=log_w, mean=mean, cov=cov, reinits=reinits,
+                       ess=float(self.N), **kw)
+
+    def hand_beams(self, q6):
+        """(origins (8,3), directions (8,3), hand-geometry hit distance (8,) m) at joints q6."""
+        p, ctx = self._plant, self._pctx
+        q = p.GetPositions(ctx)
+        q[self._h.joint_q_index] = q6
+        p.SetPositions(ctx, q)
+        o, d = self._beams.rays_from_plant(p, ctx)
+        R, pos = self._beams.target_poses_from_plant(p, ctx)
+        t_hand = self._cast_hand(o, d, R, pos)
+        return o, d, t_hand, R, pos
+
+    def _cast_hand(self, o, d, R, pos) -> np.ndarray:
+        """Nearest hand/table hit (8,) [m]: `cast`'s result, batched by primitive kind."""
+        t = np.full((len(self._beams.targets), o.shape[0]), np.inf)
+        if len(self._box_idx):
+            b = self._box_idx
+            t[b] = ray_box(o[None], d[None], R[b][:, None], pos[b][:, None], self._box_size)
+        if len(self._cyl_idx):
+            c = self._cyl_idx
+            t[c] = ray_cylinder(o[None], d[None], R[c][:, None], pos[c][:, None],
+                                self._cyl_r, self._cyl_l)
+        for k in self._other_idx:
+            t[k] = cast(o, d, [self._beams.targets[k]], [R[k]], [pos[k]])
+        t[self._excluded] = np.inf
+        return t.min(axis=0)
+
+    def expected_readings(self, particles, o, d, t_hand) -> np.ndarray:
+        """z* (N, 8) [mm] for particles (N, D), as the VL6180X would report them (no noise)."""
+        n = particles.shape[0]
+        p = np.empty((n, 1, 3))
+        p[:, 0, 0] = particles[:, 0]
+        p[:, 0, 1] = particles[:, 1]
+        p[:, 0, 2] = self._z_obj
+        if self._obj_target.kind == "box":
+            th = particles[:, 2] if self.D == 3 else np.full(n, self._initial_pose[2])
+            c, s = np.cos(th), np.sin(th)
+            R = np.zeros((n, 1, 3, 3))
+            R[:, 0, 0, 0] = c
+            R[:, 0, 0, 1] = -s
+            R[:, 0, 1, 0] = s
+            R[:, 0, 1, 1] = c
+            R[:, 0, 2, 2] = 1.0
+        else:  # rotationally symmetric about z: yaw does not change the hits
+            R = np.eye(3)[None, None]
+        t = cast(o[None], d[None], [self._obj_target], [R], [p])
+        np.minimum(t, t_hand, out=t)
+        z = t * 1000.0
+        z[~(z <= self._no_target_beyond)] = self._cfg.z_max_mm
+        np.maximum(z, self._min_range, out=z)
+        return z
+
+    def penetrating(self, particles, R, pos) -> np.ndarray:
+        """(N,) bool: the particle's footprint overlaps a pad or finger link (planar check)."""
+        xy = particles[:, :2]
+        tol = PENETRATION_TOLERANCE
+        bad = np.zeros(xy.shape[0], bool)
+        p, ctx = self._plant, self._pctx
+        r_pad = self._radius + PAD_RADIUS - tol
+        for body, c_tip in zip(self._tip_bodies, self._pad_in_tip):
+            c = (p.EvalBodyPoseInWorld(ctx, body) @ c_tip)[:2]
+            dx = xy[:, 0] - c[0]
+            dy = xy[:, 1] - c[1]
+            bad |= dx * dx + dy * dy < r_pad * r_pad
+        r_link = self._radius - tol
+        if r_link > 0:
+            for k, half in zip(self._link_idx, self._link_half):
+                Rk = R[k][:2, :2]
+                w = xy - pos[k][:2]
+                u = np.abs(w @ Rk)  # coordinates in the box frame
+                ex = np.maximum(u[:, 0] - half[0], 0.0)
+                ey = np.maximum(u[:, 1] - half[1], 0.0)
+                bad |= ex * ex + ey * ey < r_link * r_link
+        return bad
+
+    def _moments(self, particles, w):
+        mean, cov = weighted_mean_cov(particles, w)
+        m3 = np.array([mean[0], mean[1], mean[2] if self.D == 3 else self._initial_pose[2]])
+        c3 = np.zeros((3, 3))
+        c3[: self.D, : self.D] = cov
+        return m3, c3
+
+    def sensor_update(self, s: PFState, q6, z_raw, rng, *, particles=None, log_w=None):
+        """Weights from the readings, penetration check, resampling. Returns a new PFState."""
+        cfg = self._cfg
+        particles = s.particles if particles is None else particles
+        log_w = s.log_w if log_w is None else log_w
+        z, valid, n_rej = validate_readings(np.asarray(z_raw, float).reshape(-1), cfg.z_max_mm)
+        q6 = np.asarray(q6, float)
+        if not np.all(np.isfinite(q6)):
+            log.warning("estimator: non-finite joint measurement %s; skipping the update", q6)
+            return dc.replace(s, particles=particles, log_w=log_w, rejected=s.rejected + n_rej)
+        o, d, t_hand, R, pos = self.hand_beams(q6)
+        z_exp = self.expected_readings(particles, o, d, t_hand)
+        if self.mode == "tactile":
+            z = tactile_truncate(z, cfg.d_tact_max_mm)
+            z_exp = tactile_truncate(z_exp, cfg.d_tact_max_mm)
+        new_log_w = log_w + beam_log_likelihood(z, z_exp, cfg.sigma_mm, cfg.w1, cfg.w2,
+                                                cfg.z_max_mm, valid_mask=valid)
+        n_pen = 0
+        if cfg.reject_penetrating:
+            pen = self.penetrating(particles, R, pos)
+            n_pen = int(np.count_nonzero(pen))
+            new_log_w[pen] = -np.inf
+        counters = dict(rejected=s.rejected + n_rej, penetrating=n_pen, q_prev=q6.copy())
+        m = np.max(new_log_w)
+        if not np.isfinite(m):
+            log.warning("estimator: all particle weights vanished at step %d (%d penetrating); "
+                        "re-initialising around the last estimate %s", s.step, n_pen,
+                        np.round(s.mean, 4))
+            fresh = self.initial_state(s.reinits + 1, around=s.mean,
+                                       base=dc.replace(s, **counters))
+            return fresh
+        w = np.exp(new_log_w - m)
+        w /= w.sum()
+        ess = 1.0 / float(w @ w)
+        mean, cov = self._moments(particles, w)
+        resamples = s.resamples
+        if ess < cfg.resample_ess_fraction * self.N:
+            idx = systematic_resample(w, rng)
+            particles = particles[idx]
+            if np.any(self._rough_std > 0):
+                particles = particles + rng.normal(size=particles.shape) * self._rough_std
+            new_log_w = np.full(self.N, -np.log(self.N))
+            resamples += 1
+        else:
+            with np.errstate(divide="ignore"):
+                new_log_w = np.log(w)
+        return dc.replace(s, particles=particles, log_w=new_log_w, mean=mean, cov=cov, ess=ess,
+                          resamples=resamples, **counters)
+
+    def predict(self, s: PFState, q6, rng, displacement=None):
+        """Motion model: returns (particles moved by the displacement + noise, displacement)."""
+        q6 = np.asarray(q6, float)
+        if displacement is None:
+            if self._motion is not None and np.all(np.isfinite(s.q_prev)):
+                displacement = self._motion.displacement(s.q_prev, q6, s.mean, self.period)
+            else:
+                displacement = np.zeros(3)
+        disp = np.zeros(3)
+        disp[: len(displacement)] = displacement
+        if not np.all(np.isfinite(disp)):
+            disp[:] = 0.0
+        particles = s.particles + disp[: self.D] + rng.normal(size=s.particles.shape) * self._motion_std
+        if self.D == 3:
+            particles[:, 2] = (particles[:, 2] + np.pi) % (2 * np.pi) - np.pi
+        return particles, disp
+
+    def step(self, s: PFState, q6, z_raw, displacement=None) -> PFState:
+        """One full filter update (motion + sensor + resampling)."""
+        rng = np.random.default_rng([self._cfg.seed, s.step + 1])
+        particles, disp = self.predict(s, q6, rng, displacement)
+        out = self.sensor_update(s, q6, z_raw, rng, particles=particles)
+        return dc.replace(out, step=s.step + 1, last_displacement=disp)
+
+    def fiducial_step(self, s: PFState, pose_true) -> PFState:
+        rng = np.random.default_rng([self._cfg.seed, s.step + 1])
+        sd = self._cfg.fiducial_noise_std
+        std = np.array([sd, sd, sd / max(self._radius, 1e-3)])
+        truth = np.asarray(pose_true, float).copy()
+        if self.D == 2:
+            truth[2] = self._initial_pose[2]
+            std[2] = 0.0
+        est = truth + rng.normal(size=3) * std
+        particles = est[: self.D] + rng.normal(size=(self.N, self.D)) * std[: self.D]
+        return dc.replace(s, particles=particles, log_w=np.full(self.N, -np.log(self.N)),
+                          mean=est, cov=np.diag(std ** 2), step=s.step + 1, ess=float(self.N))
+
+    # ------------------------------------------------------------------ Drake plumbing
+    def get_state(self, context) -> PFState:
+        return context.get_abstract_state(self._state_idx).get_value()
+
+    def _set(self, state, value: PFState):
+        state.get_mutable_abstract_state(self._state_idx).set_value(value)
+
+    def _on_init(self, context, state):
+        self._set(state, self.initial_state(0))
+        return EventStatus.Succeeded()
+
+    def _on_update(self, context, state):
+        s = self.get_state(context)
+        if self.mode == "fiducial":
+            self._set(state, self.fiducial_step(s, self._true_port.Eval(context)))
+            return EventStatus.Succeeded()
+        q6 = self._q_port.Eval(context)
+        z = self._z_port.Eval(context)
+        disp = None
+        if self._disp_port.HasValue(context):
+            d2 = np.asarray(self._disp_port.Eval(context), float)
+            disp = np.array([d2[0], d2[1], 0.0]) * (self.period / self._control_period)
+        self._set(state, self.step(s, q6, z, disp))
+        return EventStatus.Succeeded()
+
+    def _calc_pose(self, context, output: BasicVector):
+        output.SetFromVector(self.get_state(context).mean)
+
+    def _calc_cov(self, context, output: BasicVector):
+        output.SetFromVector(self.get_state(context).cov.reshape(-1))
+
+    def _calc_particles(self, context, output):
+        output.set_value(self.get_state(context).particles)
+
+    def _calc_rejected(self, context, output: BasicVector):
+        output.SetFromVector([float(self.get_state(context).rejected)])
+
+    def _calc_ess(self, context, output: BasicVector):
+        output.SetFromVector([self.get_state(context).ess])
+
+
+def make_estimator(scenario: Scenario, meshcat=None, *, builder=None, station=None,
+                   **kwargs) -> ParticleFilterEstimator:
+    """Makes the estimator (named "estimator").
+
+    With `builder`, it is added to it; with `station` too, its inputs are connected to the
+    station's `hand.joint_position_measured` / `hand.tof_range_measured` (and, in fiducial mode,
+    `sim.object_pose`); with `meshcat` (and a builder), the estimate and particles are drawn
+    (visualization.py). `predicted_object_displacement` is left for the caller to connect.
+    """
+    est = ParticleFilterEstimator(scenario, **kwargs)
+    est.set_name(ESTIMATOR_NAME)
+    if builder is None:
+        return est
+    builder.AddSystem(est)
+    if station is not None:
+        builder.Connect(station.GetOutputPort("hand.joint_position_measured"),
+                        est.GetInputPort("joint_position_measured"))
+        builder.Connect(station.GetOutputPort("hand.tof_range_measured"),
+                        est.GetInputPort("tof_range_measured"))
+        if scenario.estimator.sensing == "fiducial" and station.HasOutputPort("sim.object_pose"):
+            builder.Connect(station.GetOutputPort("sim.object_pose"),
+                            est.GetInputPort("object_pose_true"))
+    if meshcat is not None:
+        from drake_hand.estimation.visualization import add_estimator_visualization
+
+        add_estimator_visualization(builder, est, meshcat, scenario)
+    return est

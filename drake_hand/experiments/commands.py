@@ -1,0 +1,139 @@
+"""`drake-hand trial` (the main job) and `drake-hand experiment` (the paper's comparison)."""
+
+from __future__ import annotations
+
+import json
+from enum import Enum
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from drake_hand.cli_util import load_scenario_or_exit, write_json, write_replay
+
+
+class Sensing(str, Enum):
+    proximity = "proximity"
+    tactile = "tactile"
+    fiducial = "fiducial"
+
+
+def _summary_lines(r: dict) -> list[str]:
+    def f(v, unit, fmt="{:.2f}"):
+        return "n/a" if v is None else fmt.format(v) + unit
+
+    return [
+        f"sensing            {r['sensing']} (seed {r['seed']})",
+        f"success            {'yes' if r['success'] else 'no'}",
+        f"avg pose error     {f(r['avg_pose_error_mm'], ' mm')}",
+        f"final goal dist    {f(r['final_goal_distance_mm'], ' mm')} "
+        f"(horizontal {f(r['final_horizontal_error_mm'], ' mm')})",
+        f"execution time     {f(r['execution_time_s'], ' s', '{:.1f}')} from first contact "
+        f"at {f(r['first_contact_time_s'], ' s', '{:.1f}')}",
+        f"wall time          {r['wall_time_s']:.1f} s (real-time factor "
+        f"{f(r['real_time_factor'], '', '{:.2f}')})",
+    ]
+
+
+def _hardware_trial(s, meshcat, duration):
+    """Runs estimator + controller on the hardware interface in real time (no ground truth)."""
+    from pydrake.lcm import DrakeLcm
+
+    from drake_hand.experiments.trial import build_trial_diagram
+    from drake_hand.station.brakes import StationSimulator
+
+    parts = build_trial_diagram(s, meshcat=meshcat, hardware=True, lcm=DrakeLcm())
+    sim = StationSimulator(parts.diagram, s)
+    sim.simulator.set_target_realtime_rate(1.0)
+    sim.initialize()
+    stale = (parts.diagram.GetOutputPort("hand.status_stale")
+             if parts.diagram.HasOutputPort("hand.status_stale") else None)
+    t = 0.0
+    while t < duration:
+        t += 0.5
+        sim.advance_to(t)
+        est = parts.diagram.GetOutputPort("estimator.object_pose_estimated").Eval(sim.context)
+        flag = stale is not None and stale.Eval(sim.context)[0] > 0.5
+        typer.echo(f"t={t:6.1f} s  estimate ({est[0] * 1e3:6.1f}, {est[1] * 1e3:6.1f}) mm"
+                   + ("  STATUS STALE: motion stopped" if flag else ""))
+
+
+def register(app: typer.Typer, bench_app: typer.Typer) -> None:
+    @app.command()
+    def trial(
+        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (default: diagrams/default.yaml)."),
+        sensing: Optional[Sensing] = typer.Option(None, help="Pose estimation from proximity (the paper's method), tactile (truncated ToF) or fiducial (ground truth + noise). Default: the scenario's (proximity)."),
+        seed: Optional[int] = typer.Option(None, help="Seed for sensor noise, estimator and controller."),
+        json_out: Optional[Path] = typer.Option(None, "--json", help="Write metrics and time series here."),
+        html: Optional[Path] = typer.Option(None, help="Write a self-contained Meshcat replay here."),
+        meshcat: bool = typer.Option(False, "--meshcat", help="Serve the live viewer and print its URL."),
+        hardware: bool = typer.Option(False, "--hardware", help="Run on the real hand through the LCM driver."),
+        duration: Optional[float] = typer.Option(None, help="Stop after this much (simulated) time."),
+    ):
+        """Run the paper's task once: approach, then MPPI moves the object to the goal."""
+        s = load_scenario_or_exit(scenario)
+        if sensing is not None:
+            s.estimator.sensing = sensing.value
+        mc = None
+        if html is not None or meshcat:
+            from pydrake.geometry import Meshcat
+
+            mc = Meshcat()
+            typer.echo(f"meshcat: {mc.web_url()}")
+        if hardware:
+            _hardware_trial(s, mc, duration or 120.0)
+            return
+        from drake_hand.experiments.trial import run_trial
+
+        result = run_trial(s, meshcat=mc, seed=seed, max_time=duration)
+        for line in _summary_lines(result):
+            typer.echo(line)
+        write_json(json_out, result)
+        if html is not None:
+            write_replay(mc, html)
+
+    @app.command()
+    def experiment(
+        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (default: diagrams/default.yaml)."),
+        trials: int = typer.Option(10, help="Trials per sensing mode (the paper ran 10)."),
+        sensing: str = typer.Option("fiducial,proximity,tactile", help="Comma-separated modes."),
+        out: Path = typer.Option(Path("out/experiment"), help="Output directory."),
+        replays: bool = typer.Option(True, help="Write the first trial of each mode as an HTML replay."),
+    ):
+        """The paper's experiment: trials per mode, Table I, U tests, figures, replays."""
+        from tqdm import tqdm
+
+        from drake_hand.experiments.report import plot_results, results_table, significance
+        from drake_hand.experiments.trial import run_trial
+
+        s = load_scenario_or_exit(scenario)
+        modes = [m.strip() for m in sensing.split(",") if m.strip()]
+        for m in modes:
+            if m not in Sensing.__members__:
+                typer.echo(f"error: --sensing: unknown mode {m!r} (proximity, tactile, fiducial)", err=True)
+                raise typer.Exit(2)
+        out.mkdir(parents=True, exist_ok=True)
+        results = []
+        jobs = [(m, k) for m in modes for k in range(trials)]
+        for m, k in tqdm(jobs, desc="experiment", unit="trial"):
+            s.estimator.sensing = m
+            mc = None
+            if replays and k == 0:
+                from pydrake.geometry import Meshcat
+
+                mc = Meshcat()
+            r = run_trial(s, meshcat=mc, seed=k, progress=False)
+            results.append(r)
+            (out / f"{m}_{k:02d}.json").write_text(json.dumps(r, default=float))
+            if mc is not None:
+                write_replay(mc, out / f"{m}_replay.html")
+        table = results_table(results)
+        sig = significance(results)
+        figures = plot_results(results, out)
+        summary = {"table_markdown": table, "mann_whitney_u": sig,
+                   "figures": [str(p) for p in figures],
+                   "trials": [{k: v for k, v in r.items() if k != "series"} for r in results]}
+        write_json(out / "summary.json", summary)
+        typer.echo(table)
+        for key, v in sig.items():
+            typer.echo(f"Mann-Whitney U proximity vs tactile, {key}: U = {v['U']:.1f}, p = {v['p']:.3g}")

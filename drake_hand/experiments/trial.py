@@ -1,0 +1,170 @@
+"""The paper's trial: station + particle filter + hybrid MPPI in one Diagram, run to the goal.
+
+`build_trial_diagram` assembles the one Diagram (simulated or hardware station, estimator,
+controller, Meshcat layers); `run_trial` runs it: approach to the preset grasp, then MPPI, until
+the object's ground truth is within the success distance of the goal or 60 s have passed since
+first contact, recording estimate and ground truth for the metrics.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import logging
+import time
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
+from drake_hand.scenario import Scenario
+from drake_hand.station.brakes import StationSimulator
+from drake_hand.station.station import MakeHandStation
+
+log = logging.getLogger(__name__)
+
+SAMPLE_PERIOD = 0.1  # s between recorded samples and progress updates
+
+
+@dc.dataclass
+class TrialParts:
+    diagram: object
+    station: object
+    estimator: object
+    controller: object
+    hardware: bool
+
+
+def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False,
+                        lcm=None) -> TrialParts:
+    """The one Diagram: station -> estimator -> controller -> station.
+
+    Exported ports follow "{system}.{signal}": the station's `hand.*` (and `sim.*` in
+    simulation), `estimator.object_pose_estimated`, `estimator.object_pose_covariance`,
+    `estimator.particles`, `estimator.rejected_readings`, `controller.diagnostics`.
+    """
+    from drake_hand.control.controller import make_controller
+    from drake_hand.estimation.particle_filter import make_estimator
+
+    builder = DiagramBuilder()
+    station = builder.AddSystem(
+        MakeHandStation(scenario, meshcat=meshcat, hardware=hardware, lcm=lcm))
+    estimator = builder.AddNamedSystem("estimator", make_estimator(scenario, meshcat=meshcat))
+    controller = builder.AddNamedSystem("controller", make_controller(scenario, meshcat=meshcat))
+
+    joints = station.GetOutputPort("hand.joint_position_measured")
+    builder.Connect(joints, estimator.GetInputPort("joint_position_measured"))
+    builder.Connect(station.GetOutputPort("hand.tof_range_measured"),
+                    estimator.GetInputPort("tof_range_measured"))
+    builder.Connect(joints, controller.GetInputPort("joint_position_measured"))
+    builder.Connect(station.GetOutputPort("hand.motor_position_measured"),
+                    controller.GetInputPort("motor_position_measured"))
+    builder.Connect(estimator.GetOutputPort("object_pose_estimated"),
+                    controller.GetInputPort("object_pose_estimated"))
+    builder.Connect(controller.GetOutputPort("predicted_object_displacement"),
+                    estimator.GetInputPort("predicted_object_displacement"))
+    builder.Connect(controller.GetOutputPort("motor_position_command"),
+                    station.GetInputPort("hand.motor_position_command"))
+    builder.Connect(controller.GetOutputPort("brake_command"),
+                    station.GetInputPort("hand.brake_command"))
+    if scenario.estimator.sensing == "fiducial":
+        if hardware:
+            raise ValueError("estimator.sensing = 'fiducial' needs ground truth, which only "
+                             "the simulated station has (use proximity or tactile on hardware)")
+        builder.Connect(station.GetOutputPort("sim.object_pose"),
+                        estimator.GetInputPort("object_pose_true"))
+
+    for i in range(station.num_output_ports()):
+        port = station.get_output_port(i)
+        builder.ExportOutput(port, port.get_name())
+    for name in ("object_pose_estimated", "object_pose_covariance", "particles",
+                 "rejected_readings"):
+        builder.ExportOutput(estimator.GetOutputPort(name), f"estimator.{name}")
+    for name in ("diagnostics", "motor_position_command", "brake_command"):
+        builder.ExportOutput(controller.GetOutputPort(name), f"controller.{name}")
+    diagram = builder.Build()
+    diagram.set_name("drake_hand_trial")
+    return TrialParts(diagram, station, estimator, controller, hardware)
+
+
+def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
+              max_time: float | None = None) -> dict:
+    """Runs the paper's task once in simulation; returns the metrics and the time series."""
+    from drake_hand.control.controller import controller_phase
+
+    scenario = _seeded(scenario, seed)
+    parts = build_trial_diagram(scenario, meshcat=meshcat)
+    sim = StationSimulator(parts.diagram, scenario)
+    if meshcat is not None:
+        meshcat.StartRecording(frames_per_second=15.0)
+    root = sim.context
+    ports = {name: parts.diagram.GetOutputPort(name) for name in (
+        "sim.object_pose", "estimator.object_pose_estimated",
+        "estimator.object_pose_covariance", "controller.diagnostics")}
+    goal = np.asarray(scenario.object.goal_xy)
+    task = scenario.task
+    series = TrialSeries()
+    first_contact = None
+    success_time = None
+    horizon = max_time if max_time is not None else task.approach_duration + task.timeout_after_contact
+
+    bar = _progress_bar(horizon, progress)
+    wall0 = time.perf_counter()
+    sim.initialize()
+    t = 0.0
+    while True:
+        truth = ports["sim.object_pose"].Eval(root)
+        est = ports["estimator.object_pose_estimated"].Eval(root)
+        cov = np.asarray(ports["estimator.object_pose_covariance"].Eval(root)).reshape(3, 3)
+        phase = controller_phase(ports["controller.diagnostics"].Eval(root))
+        if phase >= 1 and first_contact is None:
+            first_contact = t
+        series.append(t, truth[:2], est[:2], np.sqrt(np.maximum(np.diag(cov)[:2], 0)), phase)
+        horiz, planar = goal_errors(truth[:2], goal, task.success_axis)
+        err_mm = np.linalg.norm(np.asarray(est[:2]) - truth[:2]) * 1e3
+        if bar is not None:
+            bar.set_postfix_str(f"goal {horiz * 1e3:5.1f} mm  est err {err_mm:4.1f} mm  "
+                                f"{'MPPI' if phase >= 1 else 'approach'}")
+            bar.n = round(min(t, horizon), 1)
+            bar.refresh()
+        if first_contact is not None and horiz < task.success_distance:
+            success_time = t
+            break
+        if first_contact is not None and t - first_contact >= task.timeout_after_contact:
+            break
+        if t >= horizon or (first_contact is None and t > 3 * task.approach_duration):
+            break
+        t = round(t + SAMPLE_PERIOD, 9)
+        sim.advance_to(t)
+    wall = time.perf_counter() - wall0
+    if bar is not None:
+        bar.close()
+    result = {"sensing": scenario.estimator.sensing, "seed": scenario.estimator.seed}
+    result.update(summarize(series, goal, first_contact, success_time,
+                            scenario.estimator.sensing))
+    result["wall_time_s"] = wall
+    result["simulated_time_s"] = t
+    result["real_time_factor"] = t / wall if wall > 0 else None
+    result["series"] = dc.asdict(series)
+    return result
+
+
+def _seeded(scenario: Scenario, seed: int | None) -> Scenario:
+    """A copy whose random streams (ToF noise, estimator, controller) derive from `seed`."""
+    import copy
+
+    s = copy.deepcopy(scenario)
+    if seed is not None:
+        s.tof.seed = 1000 + seed
+        s.estimator.seed = seed
+        s.controller.seed = 2000 + seed
+    return s
+
+
+def _progress_bar(total: float, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=round(total, 1), unit="sim s", bar_format=(
+        "{desc}{percentage:3.0f}%|{bar:20}| t={n:5.1f}/{total:.0f} s [{elapsed}] {postfix}"),
+        desc="trial ")

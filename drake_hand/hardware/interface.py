@@ -1,0 +1,441 @@
+"""The hardware hand station: an LCM interface Diagram with the simulated station's `hand.*` ports.
+
+``MakeHardwareInterface(scenario, meshcat=None, lcm=None, hardware_config=None)`` returns a
+Diagram named ``hand_station`` (Drake's planar_gripper / manipulation-station pattern):
+
+    LcmInterfaceSystem (pumps the DrakeLcm while the Simulator runs)
+    LcmSubscriberSystem(hand_status_t) -> StatusDecoder -> hand.* measured outputs
+    hand.* command inputs -> CommandEncoder -> LcmPublisherSystem(hand_command_t, status rate)
+
+Ports (docs/architecture.md): inputs ``hand.motor_position_command`` (2, rad),
+``hand.brake_command`` (6, 0/1); outputs ``hand.joint_position_measured`` (6, rad),
+``hand.tof_range_measured`` (8, mm), ``hand.motor_position_measured`` (2, rad),
+``hand.tof_status`` (8) -- exactly as the simulated station -- plus the hardware-only
+``HARDWARE_ONLY_PORTS``: ``hand.status_age`` (1, s since the last new status arrived, in
+Diagram time; with ``Simulator.set_target_realtime_rate(1.0)`` that is wall time),
+``hand.status_stale`` (1: 1 when no status yet or older than ``status_max_age``),
+``hand.fault_flags`` (``len(FAULT_FLAGS)``, 0/1 in the order of ``FAULT_FLAGS``) and
+``hand.command_held`` (1: the stale rule overrides the command). Diagnostics use the ``hw.``
+prefix (``hw.brake_state``, ``hw.motor_velocity``, ``hw.motor_current``,
+``hw.motor_position_commanded``, ``hw.brake_commanded``, ``hw.status`` (the hand_status_t)).
+There are no ``sim.*`` ports and no plant (``StationSimulator`` just advances time).
+
+Stale-status rule: while the status is stale the encoder sends the last *measured* motor
+positions (so the motors stop where they were last seen) and engages all six brakes. Before the
+first status ever arrives the motor goals are sent as NaN, which the driver rejects, so it stays
+in its own safe state (holding the motors where they are, brakes = safe_brakes).
+
+Sharing one LCM with an in-process driver (tests, memq://): python ``lcm.LCM("memq://")`` and
+``DrakeLcm("memq://")`` are separate buses, so run ``HandDriver(cfg, DrakeLcmAdapter(drake_lcm))``
+with the same DrakeLcm as the Diagram, and call ``driver.step()`` and ``Simulator.AdvanceTo`` from
+one thread (DrakeLcm's HandleSubscriptions is not meant to be called from two threads at once).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+import time
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, DiagramBuilder, EventStatus, LeafSystem
+
+from drake_hand.hardware.config import HardwareConfig, load_hardware_config
+from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
+
+STATION_NAME = "hand_station"  # same as drake_hand.station.station.STATION_NAME
+
+#: Order of the entries of ``hand.fault_flags``.
+FAULT_FLAGS = (
+    "status_stale",  # no status yet or the newest is older than status_max_age
+    "no_status",  # no status has ever arrived
+    "driver_safe_state",  # the driver has no fresh command (it holds motors, safe brakes)
+    "board_stale",  # the driver's board reports are stale
+    "servo_left_not_responding",
+    "servo_right_not_responding",
+    "servo_left_hardware_error",
+    "servo_right_hardware_error",
+    "command_clamped_left",
+    "command_clamped_right",
+)
+#: ``hand.*`` outputs that only the hardware interface has.
+HARDWARE_ONLY_PORTS = ("hand.status_age", "hand.status_stale", "hand.fault_flags",
+                       "hand.command_held")
+#: How often the decoder looks for a new message and the encoder's inputs are sampled, s.
+DEFAULT_UPDATE_PERIOD = 0.005
+
+
+# ----------------------------------------------------------------------------- LCM adapter
+class DrakeLcmAdapter:
+    """The subset of the python ``lcm.LCM`` API that HandDriver uses, on top of a DrakeLcm.
+
+    ``subscribe(channel, handler(channel, data))``, ``unsubscribe(sub)``,
+    ``publish(channel, data)``, ``handle_timeout(ms)``, ``handle()``. Lets an in-process driver
+    share one memq:// bus with a Diagram's LcmSubscriberSystem / LcmPublisherSystem.
+    DrakeLcm cannot unsubscribe: an unsubscribed handler is just disabled.
+    """
+
+    class _Subscription:
+        def __init__(self, channel, handler):
+            self.channel = channel
+            self.handler = handler
+            self.active = True
+
+    def __init__(self, drake_lcm):
+        self.drake_lcm = drake_lcm
+        self.handler_errors = 0
+
+    def subscribe(self, channel: str, handler):
+        sub = self._Subscription(channel, handler)
+
+        def on_message(data: bytes, sub=sub):
+            if not sub.active:
+                return
+            try:  # a handler must never throw into DrakeLcm
+                sub.handler(sub.channel, bytes(data))
+            except Exception:
+                self.handler_errors += 1
+
+        self.drake_lcm.Subscribe(channel, on_message)
+        return sub
+
+    def unsubscribe(self, sub) -> None:
+        sub.active = False
+
+    def publish(self, channel: str, data: bytes) -> None:
+        self.drake_lcm.Publish(channel, data)
+
+    def handle_timeout(self, timeout_ms: int) -> int:
+        return self.drake_lcm.HandleSubscriptions(int(timeout_ms))
+
+    def handle(self) -> int:
+        return self.drake_lcm.HandleSubscriptions(100)
+
+
+def make_drake_lcm(cfg: HardwareConfig, lcm=None):
+    """``lcm`` if given, else a DrakeLcm on ``cfg.lcm_url`` ("" = the LCM default URL)."""
+    if lcm is not None:
+        return lcm
+    from pydrake.lcm import DrakeLcm
+
+    return DrakeLcm(cfg.lcm_url) if cfg.lcm_url else DrakeLcm()
+
+
+# ----------------------------------------------------------------------------- decoder
+@dc.dataclass(frozen=True)
+class StatusSnapshot:
+    """The last hand_status_t, decoded; never mutated (kept in abstract state)."""
+
+    received: bool = False
+    arrival_time: float = -math.inf  # Diagram time, s
+    utime: int = 0
+    raw: bytes = b""
+    joint_position: np.ndarray = dc.field(default_factory=lambda: np.zeros(6))
+    tof_range_mm: np.ndarray = dc.field(default_factory=lambda: np.full(8, 255.0))
+    tof_status: np.ndarray = dc.field(default_factory=lambda: np.zeros(8))
+    motor_position: np.ndarray = dc.field(default_factory=lambda: np.zeros(2))
+    motor_velocity: np.ndarray = dc.field(default_factory=lambda: np.zeros(2))
+    motor_current: np.ndarray = dc.field(default_factory=lambda: np.zeros(2))
+    brake_state: np.ndarray = dc.field(default_factory=lambda: np.ones(6))
+    flags: np.ndarray = dc.field(default_factory=lambda: np.zeros(len(FAULT_FLAGS)))
+    message: object = None
+
+    @staticmethod
+    def from_message(msg: hand_status_t, raw: bytes, t: float) -> "StatusSnapshot":
+        f = dict.fromkeys(FAULT_FLAGS, 0.0)
+        f["driver_safe_state"] = float(msg.safe_state)
+        f["board_stale"] = float(not msg.board_fresh)
+        for i, side in enumerate(("left", "right")):
+            f[f"servo_{side}_not_responding"] = float(not msg.servo_fresh[i])
+            f[f"servo_{side}_hardware_error"] = float(msg.motor_hardware_error[i] != 0)
+            f[f"command_clamped_{side}"] = float(msg.command_clamped[i])
+        return StatusSnapshot(
+            received=True, arrival_time=t, utime=int(msg.utime), raw=raw,
+            joint_position=np.asarray(msg.joint_position, float),
+            tof_range_mm=np.asarray(msg.tof_range_mm, float),
+            tof_status=np.asarray(msg.tof_status, float),
+            motor_position=np.asarray(msg.motor_position, float),
+            motor_velocity=np.asarray(msg.motor_velocity, float),
+            motor_current=np.asarray(msg.motor_current, float),
+            brake_state=np.asarray([1.0 if b else 0.0 for b in msg.brake_state]),
+            flags=np.array([f[k] for k in FAULT_FLAGS]), message=msg)
+
+
+class StatusDecoder(LeafSystem):
+    """hand_status_t (abstract input ``hand_status``) -> the station's measured vectors.
+
+    Every ``update_period`` s it compares the subscriber's message with the one it holds and,
+    when it changed, stores the decoded copy and the arrival time (abstract state). Outputs are
+    the held values; ``status_age`` = now - arrival (inf before the first message), and
+    ``status_stale`` = 1 when no message yet or age > ``max_age``.
+    """
+
+    def __init__(self, max_age: float, update_period: float = DEFAULT_UPDATE_PERIOD):
+        super().__init__()
+        self._max_age = float(max_age)
+        self._empty_raw = hand_status_t().encode()
+        self.DeclareAbstractInputPort("hand_status", AbstractValue.Make(hand_status_t()))
+        self._state = self.DeclareAbstractState(AbstractValue.Make(StatusSnapshot()))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(update_period, 0.0, self._update)
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
+
+        def vec(name, n, getter):
+            self.DeclareVectorOutputPort(
+                name, n, lambda ctx, out: out.SetFromVector(getter(self._snap(ctx))),
+                {self.abstract_state_ticket(self._state)})
+
+        vec("joint_position_measured", 6, lambda s: s.joint_position)
+        vec("tof_range_measured", 8, lambda s: s.tof_range_mm)
+        vec("motor_position_measured", 2, lambda s: s.motor_position)
+        vec("tof_status", 8, lambda s: s.tof_status)
+        vec("brake_state", 6, lambda s: s.brake_state)
+        vec("motor_velocity", 2, lambda s: s.motor_velocity)
+        vec("motor_current", 2, lambda s: s.motor_current)
+        vec("status_received", 1, lambda s: [float(s.received)])
+        self.DeclareVectorOutputPort("status_age", 1, self._calc_age,
+                                     {self.time_ticket(), self.abstract_state_ticket(self._state)})
+        self.DeclareVectorOutputPort("status_stale", 1, self._calc_stale,
+                                     {self.time_ticket(), self.abstract_state_ticket(self._state)})
+        self.DeclareVectorOutputPort("fault_flags", len(FAULT_FLAGS), self._calc_flags,
+                                     {self.time_ticket(), self.abstract_state_ticket(self._state)})
+        self.DeclareAbstractOutputPort(
+            "hand_status", lambda: AbstractValue.Make(hand_status_t()), self._calc_message,
+            {self.abstract_state_ticket(self._state)})
+
+    def _snap(self, context) -> StatusSnapshot:
+        return context.get_abstract_state(self._state).get_value()
+
+    def _update(self, context, state):
+        msg = self.get_input_port(0).Eval(context)
+        raw = msg.encode()
+        snap = self._snap(context)
+        if raw != snap.raw and raw != self._empty_raw:
+            state.get_mutable_abstract_state(self._state).set_value(
+                StatusSnapshot.from_message(msg, raw, context.get_time()))
+        return EventStatus.Succeeded()
+
+    def age(self, context) -> float:
+        snap = self._snap(context)
+        return context.get_time() - snap.arrival_time if snap.received else math.inf
+
+    def stale(self, context) -> bool:
+        return not self.age(context) <= self._max_age
+
+    def _calc_age(self, context, out: BasicVector):
+        out.SetFromVector([self.age(context)])
+
+    def _calc_stale(self, context, out: BasicVector):
+        out.SetFromVector([float(self.stale(context))])
+
+    def _calc_flags(self, context, out: BasicVector):
+        snap = self._snap(context)
+        flags = snap.flags.copy()
+        flags[0] = float(self.stale(context))
+        flags[1] = float(not snap.received)
+        out.SetFromVector(flags)
+
+    def _calc_message(self, context, out):
+        snap = self._snap(context)
+        out.set_value(snap.message if snap.message is not None else hand_status_t())
+
+
+# ----------------------------------------------------------------------------- encoder
+class CommandEncoder(LeafSystem):
+    """hand.* commands -> hand_command_t, with the stale-status rule.
+
+    Inputs ``motor_position_command`` (2), ``brake_command`` (6), ``status_stale`` (1),
+    ``status_received`` (1), ``motor_position_measured`` (2). Outputs ``hand_command``
+    (hand_command_t), ``motor_position_commanded`` (2), ``brake_commanded`` (6),
+    ``command_held`` (1). Fresh status: the inputs pass through (non-finite motor goals are
+    replaced by the measured positions, brakes thresholded at 0.5). Stale: motors = last
+    measured positions, all brakes engaged; before any status: motors NaN (driver rejects).
+    """
+
+    def __init__(self):
+        super().__init__()
+        self._u = self.DeclareVectorInputPort("motor_position_command", 2)
+        self._b = self.DeclareVectorInputPort("brake_command", 6)
+        self._stale = self.DeclareVectorInputPort("status_stale", 1)
+        self._received = self.DeclareVectorInputPort("status_received", 1)
+        self._meas = self.DeclareVectorInputPort("motor_position_measured", 2)
+        self.DeclareAbstractOutputPort("hand_command", lambda: AbstractValue.Make(hand_command_t()),
+                                       self._calc_message)
+        self.DeclareVectorOutputPort("motor_position_commanded", 2,
+                                     lambda c, o: o.SetFromVector(self.command(c)[0]))
+        self.DeclareVectorOutputPort("brake_commanded", 6,
+                                     lambda c, o: o.SetFromVector(self.command(c)[1]))
+        self.DeclareVectorOutputPort("command_held", 1,
+                                     lambda c, o: o.SetFromVector([float(self.command(c)[2])]))
+
+    def command(self, context):
+        """(motor goals (2), brakes (6), held: bool)."""
+        meas = np.asarray(self._meas.Eval(context), float)
+        if self._received.Eval(context)[0] < 0.5:
+            return np.full(2, np.nan), np.ones(6), True
+        if self._stale.Eval(context)[0] > 0.5:
+            return meas.copy(), np.ones(6), True
+        u = np.asarray(self._u.Eval(context), float)
+        u = np.where(np.isfinite(u), u, meas)
+        b = (np.asarray(self._b.Eval(context), float) > 0.5).astype(float)
+        return u, b, False
+
+    def _calc_message(self, context, out):
+        u, b, _ = self.command(context)
+        msg = hand_command_t()
+        msg.utime = int(time.time() * 1e6)
+        msg.motor_position = [float(x) for x in u]
+        msg.brake = [bool(x) for x in b]
+        out.set_value(msg)
+
+
+# ----------------------------------------------------------------------------- measured display
+class MeasuredHandVisualizer(LeafSystem):
+    """Draws the hand at the measured joint / motor angles and the measured ToF beams in Meshcat.
+
+    Inputs ``joint_position_measured`` (6), ``motor_position_measured`` (2),
+    ``tof_range_measured`` (8, mm; 255 = no target -> no beam). Owns a separate hand-only
+    plant + MeshcatVisualizer + BeamVisualizer Diagram that it poses and force-publishes at
+    ``period`` (no physics is simulated), with the Diagram's time, so recordings animate it.
+    """
+
+    def __init__(self, scenario, meshcat, period: float = 1 / 30, prefix: str = "measured"):
+        super().__init__()
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+
+        from drake_hand.sensing.beams import BeamGeometry
+        from drake_hand.station.plant import add_hand_plant
+        from drake_hand.station.visualization import BeamVisualizer
+
+        b = DiagramBuilder()
+        plant, sg, handles = add_hand_plant(b, scenario, with_object=False)
+        MeshcatVisualizer.AddToBuilder(b, sg, meshcat, MeshcatVisualizerParams(
+            role=Role.kIllustration, prefix=f"{prefix}/visual"))
+        beams = b.AddNamedSystem("beam_visualizer",
+                                 BeamVisualizer(meshcat, prefix=f"/drake/{prefix}/tof"))
+        self._display = b.Build()
+        self._ctx = self._display.CreateDefaultContext()
+        self._plant, self._handles = plant, handles
+        self._plant_ctx = plant.GetMyMutableContextFromRoot(self._ctx)
+        self._beams = beams
+        self._beam_ctx = beams.GetMyMutableContextFromRoot(self._ctx)
+        self._geometry = BeamGeometry.from_plant(plant, sg, handles)
+        self.DeclareVectorInputPort("joint_position_measured", 6)
+        self.DeclareVectorInputPort("motor_position_measured", 2)
+        self.DeclareVectorInputPort("tof_range_measured", 8)
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._draw)
+        self.DeclareForcedPublishEvent(self._draw)
+
+    def _draw(self, context):
+        q = self.get_input_port(0).Eval(context)
+        m = self.get_input_port(1).Eval(context)
+        r = np.asarray(self.get_input_port(2).Eval(context), float)
+        for joint, v in zip(self._handles.joints, q):
+            joint.set_angle(self._plant_ctx, float(v))
+        for joint, v in zip(self._handles.motors, m):
+            joint.set_angle(self._plant_ctx, float(v))
+        o, d = self._geometry.rays_from_plant(self._plant, self._plant_ctx)
+        length = np.where((r < 255) & np.isfinite(r), r, 0.0) / 1000.0
+        hits = o + d * length[:, None]
+        self._beams.get_input_port(0).FixValue(self._beam_ctx, o.reshape(-1))
+        self._beams.get_input_port(1).FixValue(self._beam_ctx, hits.reshape(-1))
+        self._ctx.SetTime(context.get_time())
+        self._display.ForcedPublish(self._ctx)
+        return EventStatus.Succeeded()
+
+
+# ----------------------------------------------------------------------------- the Diagram
+def MakeHardwareInterface(scenario, meshcat=None, lcm=None,
+                          hardware_config: HardwareConfig | None = None,
+                          update_period: float = DEFAULT_UPDATE_PERIOD):
+    """The hardware ``hand_station`` Diagram (see the module docstring).
+
+    lcm: a ``DrakeLcm`` (default: one on ``hardware_config.lcm_url``). hardware_config: default
+    ``load_hardware_config()`` (diagrams/hardware_config.yaml): channels, status rate (the
+    command publish period is 1 / status_rate) and ``status_max_age``. meshcat: draws the hand
+    at the measured angles with the measured beams (``MeasuredHandVisualizer``).
+    """
+    from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
+
+    cfg = (hardware_config or load_hardware_config()).validate()
+    lcm = make_drake_lcm(cfg, lcm)
+    builder = DiagramBuilder()
+    builder.AddNamedSystem("lcm_interface", LcmInterfaceSystem(lcm))
+    sub = builder.AddNamedSystem("status_subscriber", LcmSubscriberSystem.Make(
+        channel=cfg.status_channel, lcm_type=hand_status_t, lcm=lcm))
+    dec = builder.AddNamedSystem("status_decoder", StatusDecoder(cfg.status_max_age,
+                                                                 update_period))
+    builder.Connect(sub.get_output_port(), dec.GetInputPort("hand_status"))
+    enc = builder.AddNamedSystem("command_encoder", CommandEncoder())
+    for name in ("status_stale", "status_received", "motor_position_measured"):
+        builder.Connect(dec.GetOutputPort(name), enc.GetInputPort(name))
+    pub = builder.AddNamedSystem("command_publisher", LcmPublisherSystem.Make(
+        channel=cfg.command_channel, lcm_type=hand_command_t, lcm=lcm,
+        publish_period=1.0 / cfg.status_rate))
+    builder.Connect(enc.GetOutputPort("hand_command"), pub.get_input_port())
+
+    builder.ExportInput(enc.GetInputPort("motor_position_command"), "hand.motor_position_command")
+    builder.ExportInput(enc.GetInputPort("brake_command"), "hand.brake_command")
+    for name in ("joint_position_measured", "tof_range_measured", "motor_position_measured",
+                 "tof_status", "status_age", "status_stale", "fault_flags"):
+        builder.ExportOutput(dec.GetOutputPort(name), f"hand.{name}")
+    builder.ExportOutput(enc.GetOutputPort("command_held"), "hand.command_held")
+    for name in ("brake_state", "motor_velocity", "motor_current"):
+        builder.ExportOutput(dec.GetOutputPort(name), f"hw.{name}")
+    builder.ExportOutput(dec.GetOutputPort("hand_status"), "hw.status")
+    builder.ExportOutput(enc.GetOutputPort("motor_position_commanded"),
+                         "hw.motor_position_commanded")
+    builder.ExportOutput(enc.GetOutputPort("brake_commanded"), "hw.brake_commanded")
+
+    if meshcat is not None:
+        vis = builder.AddNamedSystem("measured_hand_visualizer",
+                                     MeasuredHandVisualizer(scenario, meshcat))
+        for name in ("joint_position_measured", "motor_position_measured", "tof_range_measured"):
+            builder.Connect(dec.GetOutputPort(name), vis.GetInputPort(name))
+        from drake_hand.station.visualization import draw_goal, top_down_camera
+
+        draw_goal(meshcat, scenario)
+        top_down_camera(meshcat)
+
+    diagram = builder.Build()
+    diagram.set_name(STATION_NAME)
+    return diagram
+
+
+# ----------------------------------------------------------------------------- status checks
+def is_hardware_interface(station) -> bool:
+    return station.HasSubsystemNamed("status_decoder")
+
+
+def status_state(station, station_context) -> dict:
+    """The interface's view of the hardware: age (s), stale, held, faults (list of names),
+    the driver's fault_text. ``station_context`` is the station's own context."""
+    age = float(station.GetOutputPort("hand.status_age").Eval(station_context)[0])
+    stale = bool(station.GetOutputPort("hand.status_stale").Eval(station_context)[0] > 0.5)
+    held = bool(station.GetOutputPort("hand.command_held").Eval(station_context)[0] > 0.5)
+    flags = station.GetOutputPort("hand.fault_flags").Eval(station_context)
+    msg = station.GetOutputPort("hw.status").Eval(station_context)
+    return dict(age=age, stale=stale, command_held=held,
+                faults=[n for n, f in zip(FAULT_FLAGS, flags) if f > 0.5],
+                fault_text=getattr(msg, "fault_text", "") or "")
+
+
+def describe_status(station, station_context) -> str:
+    """One line, e.g. 'status fresh (age 0.012 s)' or 'status STALE (age 0.53 s): motors held,
+    all brakes engaged; faults: status_stale, board_stale'."""
+    s = status_state(station, station_context)
+    age = "never received" if math.isinf(s["age"]) else f"age {s['age']:.3f} s"
+    line = f"status {'STALE' if s['stale'] else 'fresh'} ({age})"
+    if s["command_held"]:
+        line += ": motors held, all brakes engaged"
+    if s["faults"]:
+        line += "; faults: " + ", ".join(s["faults"])
+    if s["fault_text"]:
+        line += f"; driver: {s['fault_text']}"
+    return line
+
+
+def check_status(station, station_context, echo=print) -> bool:
+    """Prints ``describe_status`` and returns True when the status is fresh."""
+    echo(describe_status(station, station_context))
+    return not status_state(station, station_context)["stale"]
