@@ -40,7 +40,7 @@ class MPPIParams:
     c1: float = 0.1
     c2: float = 200.0
     switch_threshold: float = 0.25
-    noise_std: float = 0.05
+    noise_std: float = 0.02
     lo: float = -0.5
     hi: float = 12.0
     num_configs: int = NUM_CONFIGS

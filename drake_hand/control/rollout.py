@@ -67,7 +67,15 @@ class RolloutModel:
         self._obj_q = h.object_body.floating_positions_start()
         self._tip_bodies = [plant.GetBodyByName(n, h.hand).index() for n in ("left_tip", "right_tip")]
         self._obj_index = h.object_body.index()
-        self._contact_port = plant.get_contact_results_output_port()
+        # Fingertip contact from geometry (penetrating point pairs), not from the plant's contact
+        # results: those would re-solve the step after each input change.
+        self._query_port = scene_graph.get_query_output_port()
+        self._sg_context = scene_graph.GetMyContextFromRoot(self.context)
+        inspector = scene_graph.model_inspector()
+        fid = lambda body: set(plant.GetCollisionGeometriesForBody(body))  # noqa: E731
+        self._tip_geoms = [fid(plant.GetBodyByName(n, h.hand)) for n in ("left_tip", "right_tip")]
+        self._obj_geoms = fid(h.object_body)
+        del inspector
         self.nq = plant.num_positions()
         self.steps_taken = 0
 
@@ -93,17 +101,19 @@ class RolloutModel:
                 j.Unlock(self.pc)
 
     def tips_in_contact(self) -> int:
-        """Number of fingertips touching the object in the current state (0..2)."""
-        res = self._contact_port.Eval(self.pc)
-        touching = set()
-        for i in range(res.num_point_pair_contacts()):
-            info = res.point_pair_contact_info(i)
-            a, b = info.bodyA_index(), info.bodyB_index()
-            if a == self._obj_index and b in self._tip_bodies:
-                touching.add(b)
-            elif b == self._obj_index and a in self._tip_bodies:
-                touching.add(a)
-        return len(touching)
+        """Number of fingertips touching (penetrating) the object in the current state (0..2)."""
+        query = self._query_port.Eval(self._sg_context)
+        touching = [False, False]
+        for pair in query.ComputePointPairPenetration():
+            a, b = pair.id_A, pair.id_B
+            if a in self._obj_geoms:
+                a, b = b, a
+            elif b not in self._obj_geoms:
+                continue
+            for i in range(2):
+                if a in self._tip_geoms[i]:
+                    touching[i] = True
+        return int(sum(touching))
 
     def object_xy(self) -> np.ndarray:
         q = self.plant.GetPositions(self.pc)
@@ -191,8 +201,9 @@ class RolloutPool:
         n = len(config_idx)
         if self._pool is None or n < 2:
             return self.model.run_batch(x0, config_idx, actions)
-        # Interleaved chunks balance the per-configuration differences in cost.
-        parts = [np.arange(w, n, self.workers) for w in range(self.workers)]
+        # Contiguous chunks: the batch is ordered by configuration, so each worker changes its
+        # joint locks only a few times (a lock change makes the next step more expensive).
+        parts = np.array_split(np.arange(n), self.workers)
         results = self._pool.map(_worker_batch, [(x0, config_idx[ix], actions[ix]) for ix in parts])
         T = actions.shape[1]
         miss = np.zeros((n, T))

@@ -54,7 +54,7 @@ from drake_hand.estimation.pf_core import (
 from drake_hand.geometry.raycast import cast, ray_box, ray_cylinder
 from drake_hand.models import object_half_height
 from drake_hand.scenario import Scenario
-from drake_hand.sensing.beams import BeamGeometry, object_target
+from drake_hand.sensing.beams import BeamGeometry, cast_beams, object_target
 
 __all__ = ["ParticleFilterEstimator", "PFState", "make_estimator", "ESTIMATOR_NAME",
            "PENETRATION_TOLERANCE"]
@@ -99,7 +99,8 @@ class ParticleFilterEstimator(LeafSystem):
     """
 
     def __init__(self, scenario: Scenario, *, motion_model=None, roughening_std=None,
-                 update_offset: float = 1e-3, initial_pose=None):
+                 update_offset: float = 1e-3, initial_pose=None,
+                 cone_half_angle_deg: float | None = None, cone_rays: int | None = None):
         super().__init__()
         from drake_hand.station.plant import make_hand_plant
 
@@ -119,9 +120,18 @@ class ParticleFilterEstimator(LeafSystem):
         self._radius = planar_radius(obj.shape)
         self._init_std = np.asarray(cfg.initial_std, float)[: self.D]
         self._motion_std = np.asarray(cfg.motion_noise_std, float)[: self.D]
-        self._rough_std = (np.array([1e-4, 1e-4, 1e-3]) if roughening_std is None
+        self._rough_std = (np.zeros(3) if roughening_std is None
                            else np.broadcast_to(np.asarray(roughening_std, float), (3,)))[: self.D]
         tof = scenario.tof
+        # Beam model: infinitesimal beams (the paper's) unless a cone is asked for, here or in
+        # the scenario (`estimator.cone_half_angle_deg` / `cone_rays`, if the schema has them).
+        if cone_half_angle_deg is None:
+            cone_half_angle_deg = getattr(cfg, "cone_half_angle_deg", 0.0)
+        if cone_rays is None:
+            cone_rays = getattr(cfg, "cone_rays", tof.cone_rays)
+        self._cone = float(np.deg2rad(cone_half_angle_deg))
+        self._cone_rays = int(cone_rays)
+        self._use_cone = self._cone > 0 and self._cone_rays > 1
         self._min_range = float(tof.min_range_mm)
         self._no_target_beyond = float(min(tof.no_target_beyond_mm, tof.max_range_mm))
 
@@ -207,7 +217,11 @@ class ParticleFilterEstimator(LeafSystem):
         p.SetPositions(ctx, q)
         o, d = self._beams.rays_from_plant(p, ctx)
         R, pos = self._beams.target_poses_from_plant(p, ctx)
-        t_hand = self._cast_hand(o, d, R, pos)
+        if self._use_cone:
+            t_hand, _ = cast_beams(o, d, self._beams.targets, R, pos, self._beams.sensor_groups,
+                                   self._cone, self._cone_rays)
+        else:
+            t_hand = self._cast_hand(o, d, R, pos)
         return o, d, t_hand, R, pos
 
     def _cast_hand(self, o, d, R, pos) -> np.ndarray:
@@ -243,7 +257,12 @@ class ParticleFilterEstimator(LeafSystem):
             R[:, 0, 2, 2] = 1.0
         else:  # rotationally symmetric about z: yaw does not change the hits
             R = np.eye(3)[None, None]
-        t = cast(o[None], d[None], [self._obj_target], [R], [p])
+        if self._use_cone:  # the sensor's conic field of view: nearest hit of the cone's rays
+            t, _ = cast_beams(o[None], d[None], [self._obj_target], [R[..., None, :, :]],
+                              [p[..., None, :]], np.full(o.shape[0], -999), self._cone,
+                              self._cone_rays)
+        else:
+            t = cast(o[None], d[None], [self._obj_target], [R], [p])
         np.minimum(t, t_hand, out=t)
         z = t * 1000.0
         z[~(z <= self._no_target_beyond)] = self._cfg.z_max_mm

@@ -6,6 +6,7 @@ import time
 from pathlib import Path
 from typing import Optional
 
+import numpy as np
 import typer
 
 from drake_hand.hardware.config import ConfigError, HardwareConfig, load_hardware_config
@@ -136,31 +137,158 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                                               'emulated devices, on this LCM URL ("" = default).'),
         link_dir: Optional[Path] = typer.Option(None, help="Create stable symlinks "
                                                 "DIR/dynamixel and DIR/board to the ptys."),
-        config: Optional[Path] = typer.Option(None, help="HardwareConfig YAML for the driver."),
+        config: Optional[Path] = typer.Option(None, help="HardwareConfig YAML (driver, encoder "
+                                              "offsets / directions for the sim physics)."),
+        physics: str = typer.Option("sim", help="sim: the simulated station moves the emulated "
+                                    "hand; internal: servos track goals, board reports fixed "
+                                    "values."),
+        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML for --physics sim "
+                                                "(default: diagrams/default.yaml)."),
+        realtime_rate: float = typer.Option(1.0, help="Simulated s per wall s (--physics sim)."),
+        html: Optional[Path] = typer.Option(None, help="On exit, write a Meshcat replay of the "
+                                            "emulated (simulated) world here (--physics sim)."),
+        duration: Optional[float] = typer.Option(None, help="Stop after this many wall s "
+                                                 "(default: until Ctrl-C)."),
     ) -> None:
-        """Emulate the servos and the board on pseudo-terminals until Ctrl-C."""
+        """Emulate the servos and the board on pseudo-terminals until Ctrl-C (or --duration)."""
         from drake_hand.hardware.driver import HandDriver
         from drake_hand.hardware.emulated_hand import EmulatedHand
 
-        cfg = _load(config) if lcm_url is not None else None
+        if physics not in ("sim", "internal"):
+            _fail(f"--physics {physics!r}: expected 'sim' or 'internal'", 2)
+        if html is not None and physics != "sim":
+            _fail("--html needs --physics sim", 2)
+        cfg = _load(config)
+        sim_physics = meshcat = None
+        if physics == "sim":
+            from drake_hand.cli_util import load_scenario_or_exit
+            from drake_hand.hardware.sim_physics import SimulatedHandPhysics
+
+            scn = load_scenario_or_exit(scenario)
+            if html is not None:
+                from pydrake.geometry import Meshcat
+
+                meshcat = Meshcat()
+                meshcat.StartRecording(frames_per_second=30.0)
+            sim_physics = SimulatedHandPhysics(scn, cfg, meshcat=meshcat,
+                                               realtime_rate=realtime_rate)
         _sigterm_as_interrupt()
-        hand = EmulatedHand(link_dir).start()
+        hand = EmulatedHand(link_dir, servo_ids=cfg.servo_ids)
+        if sim_physics is not None:
+            sim_physics.attach(hand)
+        hand.start()
         typer.echo(f"dynamixel port: {hand.dynamixel_port}")
         typer.echo(f"board port: {hand.board_port}")
-        drv = None
+        typer.echo(f"physics: {physics}" + (f" (simulated station, realtime rate "
+                                            f"{realtime_rate:g})" if sim_physics else ""))
+        drv = drv_thread = None
         try:
-            if cfg is not None:
+            if lcm_url is not None:
+                import threading
+
                 cfg = cfg.replace(dynamixel_port=hand.dynamixel_port, board_port=hand.board_port,
                                   lcm_url=lcm_url)
                 drv = HandDriver(cfg, _make_lcm(cfg.lcm_url))
                 drv.start()
                 typer.echo(f"driver running on LCM {lcm_url or '(default)'}")
-                drv.run()
+                drv_thread = threading.Thread(target=drv.run, args=(duration,), daemon=True)
+                drv_thread.start()
+            # the main thread runs the physics (Drake's Meshcat is bound to this thread)
+            t_end = None if duration is None else time.monotonic() + duration
+            if sim_physics is not None:
+                sim_physics.run(duration)
+                if sim_physics.error is not None:
+                    raise sim_physics.error
             else:
-                while True:
-                    time.sleep(0.5)
+                while t_end is None or time.monotonic() < t_end:
+                    time.sleep(0.05)
         except KeyboardInterrupt:
             pass
         finally:
+            if drv is not None:
+                drv.stop()
+                drv_thread.join(timeout=5.0)
+                typer.echo("driver stopped, torque off")
             hand.stop()
+            if sim_physics is not None:
+                typer.echo(f"simulated {sim_physics.time:.2f} s; final joints (deg) "
+                           + " ".join(f"{v:.1f}" for v in np.rad2deg(sim_physics.joint_angles())))
+        if meshcat is not None:
+            from drake_hand.cli_util import write_replay
+
+            write_replay(meshcat, html)
         typer.echo("emulators stopped")
+
+    @app.command("teleop")
+    def teleop(
+        hardware: bool = typer.Option(False, "--hardware", help="Drive the real hand through "
+                                      "the LCM interface (a driver must be running)."),
+        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (default: "
+                                                "diagrams/default.yaml)."),
+        duration: Optional[float] = typer.Option(None, help="Stop after this many s "
+                                                 "(default: Stop button or Ctrl-C)."),
+        config: Optional[Path] = typer.Option(None, help="HardwareConfig YAML (--hardware)."),
+        lcm_url: Optional[str] = typer.Option(None, help="LCM URL for --hardware (default: "
+                                              "the config's)."),
+        html: Optional[Path] = typer.Option(None, help="Write a Meshcat replay here on exit."),
+    ) -> None:
+        """Meshcat sliders for the two motors and the six brakes (sim or --hardware).
+
+        Draws the beams, joint angles and object live; ends on the Stop button, Ctrl-C or
+        --duration."""
+        from pydrake.geometry import Meshcat
+
+        from drake_hand.cli_util import load_scenario_or_exit, write_replay
+        from drake_hand.hardware.teleop import run_teleop
+
+        s = load_scenario_or_exit(scenario)
+        cfg = _load(config, lcm_url=lcm_url) if hardware else None
+        meshcat = Meshcat()
+        if html is not None:
+            meshcat.StartRecording(frames_per_second=30.0)
+        t0 = time.perf_counter()
+        r = run_teleop(s, meshcat, hardware=hardware, duration=duration, hardware_config=cfg,
+                       echo=typer.echo)
+        typer.echo(f"teleop ended at t = {r['time']:.2f} s ({time.perf_counter() - t0:.2f} s "
+                   "wall)")
+        if html is not None:
+            write_replay(meshcat, html)
+
+    @app.command("replay")
+    def replay(
+        log: Path = typer.Argument(..., help="LCM log with hand_status_t (lcm-logger)."),
+        html: Optional[Path] = typer.Option(None, help="Write a Meshcat replay here."),
+        sensing: Optional[str] = typer.Option(None, help="proximity | tactile (default: the "
+                                              "scenario's)."),
+        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (default: "
+                                                "diagrams/default.yaml)."),
+        channel: Optional[str] = typer.Option(None, help="Status channel (default: the "
+                                              "hardware config's)."),
+        config: Optional[Path] = typer.Option(None, help="HardwareConfig YAML."),
+        meshcat: bool = typer.Option(False, "--meshcat", help="Serve the live viewer."),
+    ) -> None:
+        """Feed a logged hand_status_t stream to the particle filter offline; show / write it."""
+        from drake_hand.cli_util import load_scenario_or_exit, write_replay
+        from drake_hand.hardware.replay import replay_log
+
+        s = load_scenario_or_exit(scenario)
+        cfg = _load(config)
+        if sensing is not None and sensing not in ("proximity", "tactile"):
+            _fail(f"--sensing {sensing!r}: expected proximity or tactile", 2)
+        mc = None
+        if html is not None or meshcat:
+            from pydrake.geometry import Meshcat
+
+            mc = Meshcat()
+            typer.echo(f"meshcat: {mc.web_url()}")
+            mc.StartRecording(frames_per_second=30.0)
+        try:
+            r = replay_log(s, log, meshcat=mc, sensing=sensing,
+                           channel=channel or cfg.status_channel, echo=typer.echo)
+        except (FileNotFoundError, ValueError) as e:
+            _fail(str(e))
+        e = r["estimates"][-1]
+        typer.echo(f"replayed {len(r['times'])} messages ({r['times'][-1]:.2f} s); final "
+                   f"estimate ({e[0] * 1e3:.1f}, {e[1] * 1e3:.1f}) mm")
+        if html is not None:
+            write_replay(mc, html)

@@ -3,7 +3,7 @@
 ``MakeHardwareInterface(scenario, meshcat=None, lcm=None, hardware_config=None)`` returns a
 Diagram named ``hand_station`` (Drake's planar_gripper / manipulation-station pattern):
 
-    LcmInterfaceSystem (pumps the DrakeLcm while the Simulator runs)
+    LcmPump (handles the DrakeLcm's messages while the Simulator runs; or LcmInterfaceSystem)
     LcmSubscriberSystem(hand_status_t) -> StatusDecoder -> hand.* measured outputs
     hand.* command inputs -> CommandEncoder -> LcmPublisherSystem(hand_command_t, status rate)
 
@@ -120,6 +120,33 @@ def make_drake_lcm(cfg: HardwareConfig, lcm=None):
     from pydrake.lcm import DrakeLcm
 
     return DrakeLcm(cfg.lcm_url) if cfg.lcm_url else DrakeLcm()
+
+
+class LcmPump(LeafSystem):
+    """Calls ``lcm.HandleSubscriptions(0)`` every ``period`` s from Python.
+
+    Used instead of Drake's ``LcmInterfaceSystem`` by default: that one dispatches from C++
+    during ``Simulator.AdvanceTo`` (GIL released), and a *Python* handler subscribed to the same
+    DrakeLcm (``DrakeLcm.Subscribe``, e.g. an in-process driver through DrakeLcmAdapter, or a
+    test's listener) then runs without the GIL and crashes the process (seen with pydrake 1.58).
+    From here the handlers run with the GIL held. The LcmSubscriberSystems notice the handled
+    messages at their next update-time check, so the added latency is at most ``period``.
+    """
+
+    def __init__(self, lcm, period: float = DEFAULT_UPDATE_PERIOD):
+        super().__init__()
+        self._lcm = lcm
+        self.handled = 0
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._pump)
+        self.DeclareInitializationPublishEvent(self._pump)
+
+    def _pump(self, context):
+        while True:
+            n = self._lcm.HandleSubscriptions(0)
+            if n <= 0:
+                break
+            self.handled += n
+        return EventStatus.Succeeded()
 
 
 # ----------------------------------------------------------------------------- decoder
@@ -347,20 +374,29 @@ class MeasuredHandVisualizer(LeafSystem):
 # ----------------------------------------------------------------------------- the Diagram
 def MakeHardwareInterface(scenario, meshcat=None, lcm=None,
                           hardware_config: HardwareConfig | None = None,
-                          update_period: float = DEFAULT_UPDATE_PERIOD):
+                          update_period: float = DEFAULT_UPDATE_PERIOD,
+                          lcm_pump: str = "python"):
     """The hardware ``hand_station`` Diagram (see the module docstring).
 
     lcm: a ``DrakeLcm`` (default: one on ``hardware_config.lcm_url``). hardware_config: default
     ``load_hardware_config()`` (diagrams/hardware_config.yaml): channels, status rate (the
     command publish period is 1 / status_rate) and ``status_max_age``. meshcat: draws the hand
     at the measured angles with the measured beams (``MeasuredHandVisualizer``).
+    lcm_pump: "python" (``LcmPump``, safe with Python handlers on the same DrakeLcm) or
+    "interface" (Drake's ``LcmInterfaceSystem``; only when nothing else in this process
+    subscribes to ``lcm`` with a Python handler).
     """
     from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
 
     cfg = (hardware_config or load_hardware_config()).validate()
     lcm = make_drake_lcm(cfg, lcm)
     builder = DiagramBuilder()
-    builder.AddNamedSystem("lcm_interface", LcmInterfaceSystem(lcm))
+    if lcm_pump == "interface":
+        builder.AddNamedSystem("lcm_interface", LcmInterfaceSystem(lcm))
+    elif lcm_pump == "python":
+        builder.AddNamedSystem("lcm_pump", LcmPump(lcm, update_period))
+    else:
+        raise ValueError(f"lcm_pump = {lcm_pump!r}: expected 'python' or 'interface'")
     sub = builder.AddNamedSystem("status_subscriber", LcmSubscriberSystem.Make(
         channel=cfg.status_channel, lcm_type=hand_status_t, lcm=lcm))
     dec = builder.AddNamedSystem("status_decoder", StatusDecoder(cfg.status_max_age,

@@ -1,0 +1,82 @@
+"""HybridMPPIController in closed loop with the simulated station (object pose from ground truth,
+i.e. fiducial-like): ports, the approach phase, and MPPI near the goal."""
+
+import numpy as np
+from drake_hand.control.commands import ClosedLoop, mid_task_state
+from drake_hand.control.controller import (DIAG_CONFIG, DIAG_DECISION_MS, DIAG_PHASE, DIAG_SIZE,
+                                           DIAG_T_CONTACT, PHASE_MPPI, HybridMPPIController)
+
+
+def test_ports(scenario):
+    c = HybridMPPIController(scenario, workers=1)
+    sizes = {c.get_input_port(i).get_name(): c.get_input_port(i).size()
+             for i in range(c.num_input_ports())}
+    assert sizes == {"joint_position_measured": 6, "motor_position_measured": 2,
+                     "object_pose_estimated": 3}
+    outs = {c.get_output_port(i).get_name(): c.get_output_port(i).size()
+            for i in range(c.num_output_ports())}
+    assert outs == {"motor_position_command": 2, "brake_command": 6, "diagnostics": DIAG_SIZE,
+                    "predicted_object_displacement": 2}
+    ctx = c.CreateDefaultContext()
+    assert ctx.num_abstract_states() == 1  # all mutable state lives in the Context
+    np.testing.assert_allclose(c.GetOutputPort("brake_command").Eval(ctx), np.ones(6))
+
+
+def test_approach_ends_in_contact_at_initial_pose(scenario):
+    cl = ClosedLoop(scenario, workers=1)
+    try:
+        switched = None
+        while cl.sim.context.get_time() < 8.0:
+            cl.advance(0.2)
+            d = cl.diagnostics()
+            if d[DIAG_PHASE] == PHASE_MPPI:
+                switched = d
+                break
+        assert switched is not None, "approach never switched to MPPI"
+        # At the switch (the controller's update at this instant), both pads touch the cylinder.
+        t_contact = switched[DIAG_T_CONTACT]
+        assert 2.0 < t_contact < 7.0
+        obj = cl.out("sim.object_pose")[:2]
+        assert np.linalg.norm(obj - np.asarray(scenario.object.initial_xy)) < 0.006
+    finally:
+        cl.close()
+
+
+def test_approach_contact_at_switch_instant(scenario):
+    """Runs to just before the switch and checks the station's contact results there."""
+    cl = ClosedLoop(scenario, workers=1)
+    try:
+        tips_at_switch = None
+        prev_tips = 0
+        while cl.sim.context.get_time() < 8.0:
+            prev_tips = cl.tips_in_contact()
+            cl.advance(0.2)
+            if cl.diagnostics()[DIAG_PHASE] == PHASE_MPPI:
+                tips_at_switch = prev_tips
+                break
+        # The decision at the switch time saw the state after the previous advance.
+        assert tips_at_switch is not None
+        assert tips_at_switch == 2
+    finally:
+        cl.close()
+
+
+def test_mppi_near_goal_reduces_distance(scenario):
+    start = mid_task_state(scenario, xy=(0.042, 0.045))
+    cl = ClosedLoop(scenario, initial=start)
+    try:
+        d0 = cl.goal_distance()
+        dists = []
+        for _ in range(8):
+            cl.advance(0.5)
+            dists.append(cl.goal_distance())
+        d = cl.diagnostics()
+        assert 0 <= d[DIAG_CONFIG] < 9 and d[DIAG_DECISION_MS] > 0
+        assert cl.tips_in_contact() >= 1
+        # Measured here: ~3.9 mm -> ~2.4 mm in 4 s; the paper's 1 mm is not reached (see report).
+        assert min(dists) < d0 - 0.5e-3, (d0, dists)
+        pred = cl.controller.GetOutputPort("predicted_object_displacement").Eval(
+            cl.controller.GetMyContextFromRoot(cl.sim.context))
+        assert np.all(np.isfinite(pred)) and np.linalg.norm(pred) < 0.02
+    finally:
+        cl.close()

@@ -1,0 +1,180 @@
+"""End to end in one process: emulated servos + board driven by the simulated station's physics,
+the real HandDriver (dynamixel-sdk over ptys), and the hardware-interface Diagram, all on one
+DrakeLcm("memq://"). The driver and the interface Simulator are stepped from the test thread."""
+
+import time
+
+import numpy as np
+import pytest
+from pydrake.lcm import DrakeLcm
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_hand.hardware.config import HardwareConfig
+from drake_hand.hardware.driver import HandDriver
+from drake_hand.hardware.emulated_hand import EmulatedHand
+from drake_hand.hardware.interface import DrakeLcmAdapter, MakeHardwareInterface, status_state
+from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
+from drake_hand.hardware.sim_physics import SimulatedHandPhysics
+
+
+class EndToEnd:
+    def __init__(self, scenario, tmp_path, estimator=None):
+        self.hand = EmulatedHand(tmp_path / "dev")
+        self.cfg = HardwareConfig(dynamixel_port=self.hand.dynamixel_port,
+                                  board_port=self.hand.board_port, servo_timeout_ms=50.0,
+                                  lcm_url="memq://", status_max_age=0.2)
+        self.physics = SimulatedHandPhysics(scenario, self.cfg).attach(self.hand)
+        self.hand.start()
+        self.physics.start()
+        self.lcm = DrakeLcm("memq://")
+        self.bus = DrakeLcmAdapter(self.lcm)
+        self.driver = HandDriver(self.cfg, self.bus)
+        self.driver.start()
+        self.statuses, self.commands = [], []
+        self.bus.subscribe(self.cfg.status_channel, lambda ch, d: self.statuses.append(d))
+        self.bus.subscribe(self.cfg.command_channel,
+                           lambda ch, d: self.commands.append(hand_command_t.decode(d)))
+        b = DiagramBuilder()
+        self.station = b.AddSystem(MakeHardwareInterface(scenario, lcm=self.lcm,
+                                                         hardware_config=self.cfg))
+        self.estimator = None
+        if estimator:
+            from drake_hand.estimation.particle_filter import make_estimator
+
+            self.estimator = make_estimator(scenario, builder=b, station=self.station)
+        self.diagram = b.Build()
+        self.sim = Simulator(self.diagram)
+        self.root = self.sim.get_mutable_context()
+        self.ctx = self.station.GetMyMutableContextFromRoot(self.root)
+        self.command([0.0, 0.0], [1] * 6)
+        self.sim.Initialize()
+        self.t0 = time.monotonic()
+        self.driver_running = True
+
+    def close(self):
+        self.driver.shutdown()
+        self.physics.stop()
+        self.hand.stop()
+
+    def command(self, motor, brakes):
+        self.station.GetInputPort("hand.motor_position_command").FixValue(self.ctx, motor)
+        self.station.GetInputPort("hand.brake_command").FixValue(self.ctx, brakes)
+
+    def out(self, name):
+        return np.array(self.station.GetOutputPort(name).Eval(self.ctx))
+
+    def run(self, seconds, until=None):
+        """Driver step + interface AdvanceTo(wall time) at ~30 Hz; True once ``until()``."""
+        t_end = time.monotonic() + seconds
+        while time.monotonic() < t_end:
+            t = time.monotonic()
+            if self.driver_running:
+                self.driver.step()
+            self.sim.AdvanceTo(max(self.root.get_time(), time.monotonic() - self.t0))
+            assert self.physics.error is None, self.physics.error
+            if until is not None and until():
+                return True
+            time.sleep(max(0.0, 1 / 30 - (time.monotonic() - t)))
+        return False
+
+
+@pytest.fixture
+def e2e(scenario, tmp_path):
+    rig = EndToEnd(scenario, tmp_path)
+    yield rig
+    rig.close()
+
+
+def test_command_round_trip_through_emulated_physics(e2e):
+    assert e2e.run(2.0, until=lambda: e2e.out("hand.status_stale")[0] == 0)
+    brakes = [0, 1, 1, 1, 1, 1]  # release left_j0 only
+    e2e.command([1.0, 0.0], brakes)
+    ok = e2e.run(6.0, until=lambda: (
+        abs(e2e.out("hand.motor_position_measured")[0] - 1.0) < 0.05
+        and e2e.out("hand.joint_position_measured")[0] > 1.15
+        and list(e2e.out("hw.brake_state")) == brakes))
+    e2e.run(0.5)  # settle
+    q = e2e.out("hand.joint_position_measured")
+    assert ok, (q, e2e.out("hand.motor_position_measured"), e2e.out("hw.brake_state"))
+    # only the released joint moved (r_spool / r0 = 1.25 rad per motor rad)
+    assert np.all(np.abs(q[1:]) < 0.02), q
+    np.testing.assert_allclose(q, e2e.physics.joint_angles(), atol=0.05)
+    assert e2e.hand.board.brakes == tuple(brakes)
+    assert e2e.out("hand.status_stale")[0] == 0 and e2e.out("hand.command_held")[0] == 0
+    assert not e2e.driver.safe_state
+    last = hand_status_t.decode(e2e.statuses[-1])
+    assert not last.safe_state and last.board_fresh and all(last.servo_fresh)
+    # the ToF readings come from the simulated station (left finger beams see the right finger
+    # / object, some may be 255 = no target), and they are integers in 0..255
+    tof = e2e.out("hand.tof_range_measured")
+    assert tof.shape == (8,) and np.all((tof >= 0) & (tof <= 255))
+
+
+def test_stale_status_stops_motion(e2e):
+    assert e2e.run(2.0, until=lambda: e2e.out("hand.status_stale")[0] == 0)
+    e2e.command([3.0, 0.0], [0, 1, 1, 1, 1, 1])
+    assert e2e.run(3.0, until=lambda: e2e.out("hand.motor_position_measured")[0] > 0.4)
+    # 1) the driver stops entirely: the interface flags stale and sends hold + all brakes
+    e2e.driver_running = False
+    assert e2e.run(1.0, until=lambda: e2e.out("hand.status_stale")[0] == 1)
+    e2e.run(0.1)
+    held = e2e.out("hand.motor_position_measured")
+    assert e2e.out("hand.command_held")[0] == 1
+    assert e2e.out("hand.status_age")[0] > 0.2
+    np.testing.assert_allclose(e2e.out("hw.motor_position_commanded"), held)
+    last = e2e.commands[-1]
+    assert all(last.brake)
+    np.testing.assert_allclose(last.motor_position, held)
+    s = status_state(e2e.station, e2e.ctx)
+    assert s["stale"] and "status_stale" in s["faults"]
+    # 2) the driver runs again but its status never arrives: it obeys the held command, so
+    # the physical brakes engage and the motor stops short of the 3.0 rad still requested
+    e2e.driver.publish_status = lambda: None
+    e2e.driver_running = True
+    assert e2e.run(2.0, until=lambda: e2e.hand.board.brakes == (1,) * 6)
+    e2e.run(0.8)
+    assert e2e.out("hand.status_stale")[0] == 1
+    motor = e2e.physics.motor_angles()
+    assert abs(motor[0] - held[0]) < 0.1 and motor[0] < 2.0, (motor, held)
+    q_before = e2e.physics.joint_angles()
+    e2e.run(0.5)
+    np.testing.assert_allclose(e2e.physics.joint_angles(), q_before, atol=1e-3)
+
+
+def _estimator_available():
+    try:
+        import drake_hand.estimation.particle_filter  # noqa: F401
+        return True
+    except ImportError:
+        return False
+
+
+@pytest.mark.skipif(not _estimator_available(),
+                    reason="drake_hand.estimation.particle_filter does not import yet")
+def test_replayed_log_matches_live_estimate(scenario, tmp_path):
+    from drake_hand.hardware.replay import read_status_log, replay_log, write_status_log
+
+    scenario.estimator.num_particles = 200
+    rig = EndToEnd(scenario, tmp_path, estimator=True)
+    try:
+        assert rig.run(2.0, until=lambda: rig.out("hand.status_stale")[0] == 0)
+        rig.statuses.clear()
+        rig.command([0.5, 0.0], [0, 1, 1, 1, 1, 1])
+        rig.run(2.5)
+        rig.driver_running = False  # freeze the status stream; let the filter settle on it
+        rig.run(0.3)
+        est_ctx = rig.estimator.GetMyContextFromRoot(rig.root)
+        live = np.array(rig.estimator.GetOutputPort("object_pose_estimated").Eval(est_ctx))
+        logged = list(rig.statuses)
+    finally:
+        rig.close()
+    path = tmp_path / "status.lcmlog"
+    n = write_status_log(path, [(hand_status_t.decode(d).utime, d) for d in logged])
+    log = read_status_log(path)
+    assert len(log.messages) == n == len(logged) > 30
+    np.testing.assert_allclose(log.array("joint_position")[-1],
+                               hand_status_t.decode(logged[-1]).joint_position)
+    r = replay_log(scenario, path)
+    assert r["estimates"].shape == (n, 3)
+    np.testing.assert_allclose(r["estimates"][-1][:2], live[:2], atol=0.005)
