@@ -170,12 +170,12 @@ class ControllerConfig:
     # rad of the motor shaft per horizon step (0.3 threw the object 30-50 mm per 0.2 s: a
     # 0.3 rad spool step flexes a free joint by ~20 deg; see drake_hand/control/mppi.py).
     motor_noise_std: float = 0.02
-    rollout_time_step: float = 0.02
+    rollout_time_step: float = 0.04
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
     # rollout_time_step; horizon * horizon_step is the lookahead. The paper's 5 Hz period (0.2)
     # does not fit 297 x 10 rollouts in real time on 2 cores; the controller executes the
     # plan's first 1 / (rate_hz * horizon_step) steps over each control period.
-    horizon_step: float = 0.02
+    horizon_step: float = 0.04
     workers: int = 2
     seed: int = 2
 

@@ -146,7 +146,7 @@ def rollout_fidelity(scenario, rollouts, start, actions_and_configs, period=None
     for k, dm in actions_and_configs:
         x0 = rollouts.start_state(q, m, obj)
         acts = np.tile(m + np.asarray(dm), (n, 1))[None]
-        _, xy = rollouts.model.run_batch(x0, np.array([k]), acts)
+        _, xy = rollouts.run(x0, np.array([k]), acts)
         pred = (xy[0, -1] - obj[:2]) * 1e3
         st = _station_step(scenario, start, m + np.asarray(dm), BRAKE_CONFIGS[k], period)
         true = (st[:2] - obj[:2]) * 1e3
@@ -179,10 +179,10 @@ def _station_step(scenario, start, motor, brakes, duration):
 def bench_mppi(scenario, repeats: int = 5, workers: Optional[int] = None) -> dict:
     from drake_hand.cli_util import machine_info
     from drake_hand.control.controller import DIAG_DECISION_MS, HybridMPPIController
-    from drake_hand.control.rollout import RolloutPool
+    from drake_hand.control.rollout import RolloutEngine
 
     start = mid_task_state(scenario)
-    pool = RolloutPool(scenario, workers=workers)
+    pool = RolloutEngine(scenario, workers=workers)
     try:
         fid = rollout_fidelity(scenario, pool, start,
                                [(4, (0.1, 0.0)), (4, (0.0, 0.1)), (0, (0.1, -0.05)),
@@ -209,7 +209,7 @@ def bench_mppi(scenario, repeats: int = 5, workers: Optional[int] = None) -> dic
             "horizon": scenario.controller.horizon,
             "horizon_step_s": pool.step_duration,
             "rollout_time_step_s": pool.time_step,
-            "plant_steps_per_rollout": pool.model.substeps * scenario.controller.horizon,
+            "plant_steps_per_rollout": pool.substeps * scenario.controller.horizon,
             "rollouts_per_decision": scenario.controller.samples // 9 * 9 + 9,
             "workers": pool.workers,
             "start_state": {"q": start[0].tolist(), "motors": start[1].tolist(),

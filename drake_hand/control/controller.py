@@ -18,7 +18,8 @@ Phases (diagnostics[DIAG_PHASE]):
 Every decision is a periodic unrestricted update at controller.rate_hz; ALL mutable controller
 state (phase, nominal sequences, current configuration, the executing plan, RNG counter, ...) is
 one abstract-state `ControllerState`. The only thing on `self` is the rollout engine
-(RolloutPool, worker processes) and immutable configuration.
+(RolloutEngine: the rollout Diagram and its per-configuration contexts) and immutable
+configuration.
 
 The MPPI horizon step is controller.horizon_step (0.04 s by default), shorter than the control
 period (0.2 s): over one period the motor command follows the chosen plan's first
@@ -39,7 +40,7 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 from drake_hand.control.grasp import (FingertipKinematics, brake_sequence_to, pad_gaps,
                                       preset_grasp)
 from drake_hand.control.mppi import HybridMPPI, MPPIParams
-from drake_hand.control.rollout import BRAKE_CONFIGS, NUM_CONFIGS, RolloutPool
+from drake_hand.control.rollout import BRAKE_CONFIGS, NUM_CONFIGS, RolloutEngine
 from drake_hand.scenario import Scenario
 
 PHASE_APPROACH, PHASE_CLOSE, PHASE_MPPI = 0, 1, 2
@@ -74,7 +75,7 @@ class HybridMPPIController(LeafSystem):
     (scenario.controller.workers processes); pass `rollouts=` to share one, `workers=` to override,
     `skip_approach=True` to start in the MPPI phase (tests, mid-task starts)."""
 
-    def __init__(self, scenario: Scenario, rollouts: RolloutPool | None = None,
+    def __init__(self, scenario: Scenario, rollouts: RolloutEngine | None = None,
                  workers: int | None = None, skip_approach: bool = False,
                  stage_duration: float = 1.0, ramp_fraction: float = 0.6,
                  close_rate: float = 0.25, close_timeout: float = 3.0,
@@ -83,7 +84,7 @@ class HybridMPPIController(LeafSystem):
         self._scenario = scenario
         c = scenario.controller
         self._period = 1.0 / c.rate_hz
-        self._rollouts = rollouts or RolloutPool(scenario, workers=workers)
+        self._rollouts = rollouts or RolloutEngine(scenario, workers=workers)
         self._owns_rollouts = rollouts is None
         self._params = MPPIParams.from_scenario(scenario)
         self._mppi = HybridMPPI(self._params, scenario.object.goal_xy)
@@ -119,7 +120,7 @@ class HybridMPPIController(LeafSystem):
 
     # ------------------------------------------------------------------ accessors
     @property
-    def rollouts(self) -> RolloutPool:
+    def rollouts(self) -> RolloutEngine:
         return self._rollouts
 
     def close(self) -> None:

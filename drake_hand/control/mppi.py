@@ -165,7 +165,11 @@ class HybridMPPI:
         return np.tile(m, (self.p.num_configs, self.p.horizon, 1))
 
     def plan(self, nominals, current: int, rollout: RolloutFn, rng: np.random.Generator,
-             evaluate_averages: bool = True) -> PlanResult:
+             evaluate_averages: str = "chosen") -> PlanResult:
+        """One decision. evaluate_averages: "all" rolls out every configuration's averaged
+        sequence and uses those costs as the configuration costs (9 extra rollouts); "chosen"
+        (default) uses the minimum sample cost per configuration and rolls out only the chosen
+        configuration's average (for its predicted object path); "none" skips that too."""
         p = self.p
         idx, acts = sample_sequences(nominals, p.per_config, p.noise_std, p.lo, p.hi, rng)
         miss, xy = rollout(idx, acts)
@@ -173,11 +177,14 @@ class HybridMPPI:
         avg, jmin, _ = weighted_average(acts, costs, idx, p.num_configs, p.lambda_)
         avg = np.clip(avg, p.lo, p.hi)
         pred = np.full((p.num_configs, p.horizon, 2), np.nan)
-        if evaluate_averages:
+        if evaluate_averages == "all":
             am, axy = rollout(np.arange(p.num_configs), avg)
             cfg_costs = trajectory_cost(am, axy[:, -1], self.goal, p.c1, p.c2)
             pred = axy
         else:
             cfg_costs = jmin
         k = select_configuration(cfg_costs, current, p.switch_threshold)
+        if evaluate_averages == "chosen":
+            _, axy = rollout(np.array([k]), avg[k:k + 1])
+            pred[k] = axy[0]
         return PlanResult(k, avg[k].copy(), avg, cfg_costs, costs, pred)

@@ -332,7 +332,7 @@ class ParticleFilterEstimator(LeafSystem):
             return fresh
         w = np.exp(new_log_w - m)
         w /= w.sum()
-        ess = 1.0 / float(w @ w)
+        ess = effective_sample_size(w)
         mean, cov = self._moments(particles, w)
         resamples = s.resamples
         if ess < cfg.resample_ess_fraction * self.N:
