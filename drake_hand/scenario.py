@@ -67,7 +67,7 @@ class ObjectConfig:
     initial_theta: float = 0.0
     goal_xy: list[float] = dc.field(default_factory=lambda: [0.045, 0.045])
     mu_table: float = 0.3
-    mu_fingertip: float = 1.0
+    mu_fingertip: float = 1.2
 
 
 # ----------------------------------------------------------------------------- physics
@@ -101,6 +101,9 @@ class ServoConfig:
     kp: float = 4.0
     kd: float = 0.05
     position_limits: list[float] = dc.field(default_factory=lambda: [-0.5, 12.0])
+    # Profile velocity (rad/s of the motor shaft; 0 = unlimited): the servo's trajectory
+    # generator moves the goal no faster than this (register 112, unit 0.229 rpm).
+    profile_velocity: float = 0.5
     counts_per_revolution: int = 4096
 
 
@@ -152,6 +155,10 @@ class EstimatorConfig:
     reject_penetrating: bool = True
     fiducial_noise_std: float = 0.0005
     update_rate_hz: float = 30.0
+    # The sensor model's beam: 0 = infinitesimal (the paper's); > 0 casts `cone_rays` rays in a
+    # cone of this half-angle (deg) and takes the nearest hit, like the simulated VL6180X cone.
+    cone_half_angle_deg: float = 0.0
+    cone_rays: int = 7
     seed: int = 1
 
 
@@ -170,6 +177,8 @@ class ControllerConfig:
     # rad of the motor shaft per horizon step (0.3 threw the object 30-50 mm per 0.2 s: a
     # 0.3 rad spool step flexes a free joint by ~20 deg; see drake_hand/control/mppi.py).
     motor_noise_std: float = 0.02
+    # Perturb each sequence by a random walk (smooth ramps) instead of independent steps.
+    random_walk_noise: bool = True
     rollout_time_step: float = 0.04
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
     # rollout_time_step; horizon * horizon_step is the lookahead. The paper's 5 Hz period (0.2)

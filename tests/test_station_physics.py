@@ -17,7 +17,7 @@ def far_scenario(scenario):
 def test_pulling_with_one_joint_free_flexes_only_that_joint(far_scenario, harness_factory):
     h = harness_factory(far_scenario)
     h.command(motor=[0.8, 0.8], brakes=[1, 0, 1, 1, 1, 0])  # left j1 and right j2 free
-    h.advance(1.0)
+    h.advance(2.5)  # 0.8 rad at the 0.5 rad/s profile velocity, then settle
     q = h.q()
     r = far_scenario.tendon.moment_arms
     rs = far_scenario.tendon.spool_radius
@@ -30,17 +30,17 @@ def test_pulling_with_one_joint_free_flexes_only_that_joint(far_scenario, harnes
 def test_releasing_the_tendon_lets_the_springs_extend_the_finger(far_scenario, harness_factory):
     h = harness_factory(far_scenario)
     h.command(motor=[1.5, 1.5], brakes=[0, 0, 0, 0, 0, 0])
-    h.advance(1.0)
+    h.advance(3.5)
     assert h.q().sum() > 1.5  # flexed, shared among the joints
     h.command(motor=[0.0, 0.0])
-    h.advance(1.5)
+    h.advance(4.0)
     np.testing.assert_allclose(h.q(), 0.0, atol=0.02)
 
 
 def test_joint_limits_hold(far_scenario, harness_factory):
     h = harness_factory(far_scenario)
     h.command(motor=[6.0, 6.0], brakes=[1, 1, 0, 1, 1, 0])  # asks for far beyond 90 degrees
-    h.advance(1.5)
+    h.advance(4.0)
     q = h.q()
     assert np.all(q <= np.pi / 2 + 0.01)
     assert q[2] > np.pi / 2 - 0.05
@@ -49,14 +49,23 @@ def test_joint_limits_hold(far_scenario, harness_factory):
 def test_engaged_brake_holds_its_joint_under_tendon_load(far_scenario, harness_factory):
     h = harness_factory(far_scenario)
     h.command(motor=[0.6, 0.6], brakes=[0, 1, 1, 0, 1, 1])
-    h.advance(1.0)
+    h.advance(2.0)
     held = h.q().copy()
+    assert np.all(held[[0, 3]] > 0.5)
     # Engage every brake and pull hard: the tendon is loaded to the current limit, nothing moves.
     h.command(motor=[3.0, 3.0], brakes=[1, 1, 1, 1, 1, 1])
-    h.advance(1.0)
+    h.advance(2.0)
     np.testing.assert_allclose(h.q(), held, atol=1e-6)
     motor = h.out("hand.motor_position_measured")
     assert np.all(motor < 1.0)  # the servos stall against the locked finger
+
+
+def test_profile_velocity_limits_the_motor_speed(far_scenario, harness_factory):
+    h = harness_factory(far_scenario)
+    h.command(motor=[2.0, 0.0], brakes=[0, 0, 0, 1, 1, 1])
+    h.advance(1.0)
+    v = far_scenario.servo.profile_velocity
+    assert h.out("hand.motor_position_measured")[0] == pytest.approx(v * 1.0, abs=0.08)
 
 
 def test_object_rests_when_untouched_and_slides_when_pushed(scenario, harness_factory):
@@ -66,7 +75,7 @@ def test_object_rests_when_untouched_and_slides_when_pushed(scenario, harness_fa
     np.testing.assert_allclose(h.out("sim.object_pose")[:2], start[:2], atol=1e-4)
     # Sweep the left finger into the object with its proximal joint.
     h.command(motor=[1.6, 0.0], brakes=[0, 1, 1, 1, 1, 1])
-    h.advance(1.5)
+    h.advance(3.5)
     moved = np.linalg.norm(h.out("sim.object_pose")[:2] - start[:2])
     assert moved > 0.005
 

@@ -7,8 +7,8 @@ Outputs: motor_position_command (2, rad), brake_command (6, 0/1),
 
 Phases (diagnostics[DIAG_PHASE]):
   0 APPROACH: from all joints at zero, follow brake_sequence_to(preset_grasp(initial pose)),
-    one joint per finger per stage (0.2 s hold, then `stage_duration` per stage, the motor
-    command ramped over `ramp_fraction` of the stage; the timing of station/scripted.py).
+    one joint per finger per stage (after 0.2 s; each stage lasts its motor move at the servos'
+    profile velocity plus `stage_settle`; the timing of station/scripted.py).
   1 CLOSE: with the last stage's joints free, wind each finger's spool slowly until its pad
     touches the object (kinematic check: measured joints + estimated object pose, pad_gaps), at
     most `close_timeout` s.
@@ -42,6 +42,7 @@ from drake_hand.control.grasp import (FingertipKinematics, brake_sequence_to, pa
 from drake_hand.control.mppi import HybridMPPI, MPPIParams
 from drake_hand.control.rollout import BRAKE_CONFIGS, NUM_CONFIGS, RolloutEngine
 from drake_hand.scenario import Scenario
+from drake_hand.station.scripted import stage_durations
 
 PHASE_APPROACH, PHASE_CLOSE, PHASE_MPPI = 0, 1, 2
 DIAG_CONFIG = 0
@@ -77,7 +78,7 @@ class HybridMPPIController(LeafSystem):
 
     def __init__(self, scenario: Scenario, rollouts: RolloutEngine | None = None,
                  workers: int | None = None, skip_approach: bool = False,
-                 stage_duration: float = 1.0, ramp_fraction: float = 0.6,
+                 stage_settle: float = 0.4,
                  close_rate: float = 0.25, close_timeout: float = 3.0,
                  contact_tolerance: float = 0.001):
         super().__init__()
@@ -94,9 +95,8 @@ class HybridMPPIController(LeafSystem):
         self._kin = FingertipKinematics.make(scenario)
         q_grasp = preset_grasp(scenario, kin=self._kin)
         self._approach = brake_sequence_to(scenario, q_grasp)
-        self._stage = stage_duration
-        self._ramp = ramp_fraction * stage_duration
-        self._t0 = 0.2
+        durations = stage_durations(scenario, self._approach, settle=stage_settle)
+        self._stage_starts = 0.2 + np.concatenate([[0.0], np.cumsum(durations)])
         self._close_rate = close_rate
         self._close_timeout = close_timeout
         self._tol = contact_tolerance
@@ -169,31 +169,21 @@ class HybridMPPIController(LeafSystem):
         return EventStatus.Succeeded()
 
     def _approach_step(self, s: ControllerState, t: float) -> None:
-        """Open-loop stage schedule; builds this period's (ramped) motor plan."""
-        n = self._steps_per_period
-        times = t + self._step * np.arange(n)
-        plan = np.zeros((n, 2))
-        brakes = np.ones(6)
-        end = self._t0 + len(self._approach) * self._stage
-        if t >= end - 1e-9:
+        """The joint position controller of the approach: stage k frees one joint per finger
+        and commands the motor angles that bring it to its preset-grasp angle (the servos'
+        profile velocity ramps them); each stage lasts its move time plus a settling time."""
+        k = int(np.searchsorted(self._stage_starts, t + 1e-9, side="right")) - 1
+        if k >= len(self._approach):
             s.phase = PHASE_CLOSE
             s.t_close = t
             s.close_motor = self._approach[-1][0].copy()
             return
-        for i, ti in enumerate(times):
-            k = int(np.floor((ti - self._t0) / self._stage + 1e-9))
-            if k < 0:
-                continue
-            k = min(k, len(self._approach) - 1)
-            prev = self._approach[k - 1][0] if k > 0 else np.zeros(2)
-            target, b = self._approach[k]
-            a = np.clip((ti - self._t0 - k * self._stage) / self._ramp, 0.0, 1.0)
-            plan[i] = prev + a * (target - prev)
-            brakes = b
-        k_now = int(np.floor((t - self._t0) / self._stage + 1e-9))
-        s.brakes = self._approach[min(k_now, len(self._approach) - 1)][1].copy() \
-            if k_now >= 0 else np.ones(6)
-        s.plan, s.t_plan = plan, t
+        if k < 0:
+            s.plan, s.brakes = np.zeros((1, 2)), np.ones(6)
+        else:
+            target, brakes = self._approach[k]
+            s.plan, s.brakes = np.asarray(target, float)[None, :].copy(), brakes.copy()
+        s.t_plan = t
 
     def _close_step(self, s: ControllerState, t, q, m, obj) -> None:
         gaps = pad_gaps(self._scenario, q, obj[:2], kin=self._kin)
@@ -220,7 +210,9 @@ class HybridMPPIController(LeafSystem):
         x0 = self._rollouts.start_state(q, m, obj)
         rng = np.random.default_rng([self._seed, s.rng_counter])
         s.rng_counter += 1
-        res = self._mppi.plan(s.nominals, s.config, lambda i, a: self._rollouts.run(x0, i, a), rng)
+        start = s.plan[-1] if s.plan.shape[0] > 0 else m
+        res = self._mppi.plan(s.nominals, s.config, lambda i, a: self._rollouts.run(x0, i, a), rng,
+                              start=start)
         n = self._steps_per_period
         s.config = res.config
         s.plan = res.sequence[:n].copy()

@@ -82,35 +82,37 @@ def preset_grasp(scenario: Scenario, xy=None, squeeze: float = 0.002,
                  kin: FingertipKinematics | None = None) -> np.ndarray:
     """Joint angles (6, rad) at which both pads touch the object at `xy` (default: initial).
 
-    Each pad's arc centre is placed at R + 30 mm - `squeeze` from the object's axis with the
-    object straight ahead of the module arc, as close to a side pinch (contact normal along x)
-    as the kinematics allow; the remaining freedom keeps the joints near equal flexion. For non-round objects R is the shape's inscribed radius in the plane.
+    Each pad's arc centre is placed at R + 30 mm - `squeeze` from the object's axis, with the
+    object in front of the module arc, and the two contacts antipodal (on a line through the
+    object's axis) so that the squeeze does not push the object across the table; the remaining
+    freedom keeps each finger's joints near equal flexion. Both fingers are solved together.
+    For non-round objects R is the shape's inscribed radius in the plane.
     """
     kin = kin or FingertipKinematics.make(scenario)
     xy = np.asarray(scenario.object.initial_xy if xy is None else xy, float)
     radius = planar_radius(scenario.object.shape)
-    q = np.zeros(6)
-    for s in range(2):
-        def residual(qf, s=s):
-            q6 = q.copy()
-            q6[3 * s: 3 * s + 3] = qf
-            c = kin.pad_centers(q6)[s]
-            n = kin.pad_normals(q6)[s]
-            v = xy - c
-            dist = np.linalg.norm(v)
-            return np.concatenate([
-                [(dist - (radius + PAD_RADIUS - squeeze)) * 100.0],
-                [(n[0] * v[1] - n[1] * v[0]) / dist * 3.0, (1.0 - n @ v / dist) * 3.0],
-                [v[1] / dist * 1.0],  # prefer a side pinch (contact normal along x)
-                0.05 * (qf - qf.mean()),
-            ])
-        best = None
-        for q0 in (np.full(3, 0.4), np.array([0.2, 0.5, 0.9]), np.array([0.6, 0.4, 0.2])):
-            r = least_squares(residual, q0, bounds=(0.0, np.pi / 2))
+
+    def residual(q6):
+        c = kin.pad_centers(q6)
+        n = kin.pad_normals(q6)
+        v = xy[None, :] - c  # pad centre -> object axis
+        dist = np.linalg.norm(v, axis=1)
+        u = v / dist[:, None]
+        return np.concatenate([
+            (dist - (radius + PAD_RADIUS - squeeze)) * 100.0,
+            (n[:, 0] * u[:, 1] - n[:, 1] * u[:, 0]) * 1.5,  # object ahead of the module arc
+            (u[0] + u[1]) * 1.0,  # antipodal contacts
+            0.05 * (q6.reshape(2, 3) - q6.reshape(2, 3).mean(axis=1, keepdims=True)).ravel(),
+        ])
+
+    best = None
+    for q0 in (np.full(3, 0.4), np.array([0.2, 0.5, 0.9]), np.array([0.6, 0.4, 0.2]),
+               np.array([0.9, 0.2, 0.2])):
+        for q1 in (np.full(3, 0.4), np.array([0.2, 0.5, 0.9]), np.array([0.9, 0.2, 0.2])):
+            r = least_squares(residual, np.concatenate([q0, q1]), bounds=(0.0, np.pi / 2))
             if best is None or r.cost < best.cost:
                 best = r
-        q[3 * s: 3 * s + 3] = best.x
-    return q
+    return best.x
 
 
 def planar_radius(shape) -> float:

@@ -41,6 +41,8 @@ class MPPIParams:
     c2: float = 200.0
     switch_threshold: float = 0.25
     noise_std: float = 0.02
+    random_walk: bool = True
+    max_step: float = np.inf  # rad per horizon step: the servos' profile velocity
     lo: float = -0.5
     hi: float = 12.0
     num_configs: int = NUM_CONFIGS
@@ -51,7 +53,10 @@ class MPPIParams:
         lo, hi = scenario.servo.position_limits
         return MPPIParams(samples=c.samples, horizon=c.horizon, lambda_=c.lambda_, c1=c.c1,
                           c2=c.c2, switch_threshold=c.switch_threshold,
-                          noise_std=c.motor_noise_std, lo=lo, hi=hi)
+                          noise_std=c.motor_noise_std, random_walk=c.random_walk_noise,
+                          max_step=(scenario.servo.profile_velocity * c.horizon_step
+                                    if scenario.servo.profile_velocity > 0 else np.inf),
+                          lo=lo, hi=hi)
 
     @property
     def per_config(self) -> int:
@@ -66,18 +71,36 @@ def trajectory_cost(not_in_contact, final_xy, goal_xy, c1: float, c2: float) -> 
 
 
 def sample_sequences(nominals, per_config: int, noise_std: float, lo: float, hi: float,
-                     rng: np.random.Generator):
+                     rng: np.random.Generator, random_walk: bool = False):
     """nominals (K, T, 2) -> (config_idx (K*per_config,), actions (K*per_config, T, 2)).
 
     Sample 0 of every configuration is its nominal (noise-free); all are clipped to [lo, hi].
+    random_walk=True makes the perturbation a random walk over the horizon (the cumulative sum
+    of per-step noise of `noise_std`): smooth ramps of the motors, which is how the tendon
+    actually moves a joint, instead of step-to-step jitter.
     """
     nominals = np.asarray(nominals, float)
     K, T, m = nominals.shape
     noise = rng.normal(0.0, noise_std, size=(K, per_config, T, m))
+    if random_walk:
+        noise = np.cumsum(noise, axis=2)
     noise[:, 0] = 0.0
     actions = np.clip(nominals[:, None] + noise, lo, hi)
     config_idx = np.repeat(np.arange(K), per_config)
     return config_idx, actions.reshape(K * per_config, T, m)
+
+
+def limit_rate(actions, start, max_step: float) -> np.ndarray:
+    """Clips each step of actions (n, T, m) to within max_step of the previous one, starting
+    from `start` (m,): the sequences the servos' profile velocity can actually follow."""
+    actions = np.asarray(actions, float).copy()
+    if not np.isfinite(max_step):
+        return actions
+    prev = np.broadcast_to(np.asarray(start, float), actions[:, 0].shape)
+    for t in range(actions.shape[1]):
+        actions[:, t] = prev + np.clip(actions[:, t] - prev, -max_step, max_step)
+        prev = actions[:, t]
+    return actions
 
 
 def weighted_average(actions, costs, config_idx, num_configs: int, lambda_: float):
@@ -165,13 +188,17 @@ class HybridMPPI:
         return np.tile(m, (self.p.num_configs, self.p.horizon, 1))
 
     def plan(self, nominals, current: int, rollout: RolloutFn, rng: np.random.Generator,
-             evaluate_averages: str = "chosen") -> PlanResult:
+             evaluate_averages: str = "chosen", start=None) -> PlanResult:
         """One decision. evaluate_averages: "all" rolls out every configuration's averaged
         sequence and uses those costs as the configuration costs (9 extra rollouts); "chosen"
         (default) uses the minimum sample cost per configuration and rolls out only the chosen
-        configuration's average (for its predicted object path); "none" skips that too."""
+        configuration's average (for its predicted object path); "none" skips that too.
+        `start` (2,): the motor command being executed, from which sequences are rate-limited."""
         p = self.p
-        idx, acts = sample_sequences(nominals, p.per_config, p.noise_std, p.lo, p.hi, rng)
+        idx, acts = sample_sequences(nominals, p.per_config, p.noise_std, p.lo, p.hi, rng,
+                                     p.random_walk)
+        if start is not None:
+            acts = limit_rate(acts, start, p.max_step)
         miss, xy = rollout(idx, acts)
         costs = trajectory_cost(miss, xy[:, -1], self.goal, p.c1, p.c2)
         avg, jmin, _ = weighted_average(acts, costs, idx, p.num_configs, p.lambda_)

@@ -66,8 +66,8 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
 
     finger_position_control=True makes a kinematic-hand variant for models that replay
     measured joint motion (e.g. the estimator's motion model): every finger joint gets a stiff
-    implicit-PD actuator (desired state input of the `hand` instance: [q6, motors2, v6, v2]),
-    and the tendons are left out.
+    implicit-PD actuator and the tendons are left out. The `hand` instance's desired state is in
+    actuator order, spools first: [motors2, q6, v_motors2, v6].
     """
     plant, scene_graph = AddMultibodyPlant(plant_config(scenario, time_step), builder)
     parser = make_parser(plant)

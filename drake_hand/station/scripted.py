@@ -24,18 +24,33 @@ def schedule_source(times, values) -> TrajectorySource:
     return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, values))
 
 
-def approach_schedule(scenario: Scenario, stage_duration: float = 1.0):
+def stage_durations(scenario: Scenario, steps, settle: float = 0.4) -> list[float]:
+    """How long each brake-sequence stage takes: its largest motor move at the servos'
+    profile velocity, plus `settle` s."""
+    v = scenario.servo.profile_velocity
+    prev = np.zeros(2)
+    out = []
+    for m, _ in steps:
+        move = float(np.max(np.abs(np.asarray(m) - prev)))
+        out.append((move / v if v > 0 else 0.0) + settle)
+        prev = np.asarray(m)
+    return out
+
+
+def approach_schedule(scenario: Scenario, start: float = 0.2):
     """(times, motor (K,2), brakes (K,6)) that bring the hand from zero to the preset grasp,
     one joint per finger at a time, then hold it with every brake engaged."""
     steps = brake_sequence_to(scenario, preset_grasp(scenario))
     times = [0.0]
     motors = [np.zeros(2)]
     brakes = [np.ones(6)]
-    for k, (m, b) in enumerate(steps):
-        times.append(0.2 + k * stage_duration)
+    t = start
+    for (m, b), d in zip(steps, stage_durations(scenario, steps)):
+        times.append(t)
         motors.append(m)
         brakes.append(b)
-    times.append(0.2 + len(steps) * stage_duration)
+        t += d
+    times.append(t)
     motors.append(steps[-1][0])
     brakes.append(np.ones(6))
     return np.array(times), np.array(motors), np.array(brakes)

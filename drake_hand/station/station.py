@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import PassThrough
+from pydrake.systems.primitives import MatrixGain, PassThrough
 
 from drake_hand.scenario import Scenario, ServoConfig
 from drake_hand.sensing.beams import BeamGeometry
@@ -28,26 +28,47 @@ STATION_NAME = "hand_station"
 
 
 class MotorCommandLimiter(LeafSystem):
-    """Clamps motor commands to the servo's position limits and makes the spools' desired state.
+    """The servo's command path: clamps goals to the position limits and moves the spools'
+    desired position toward the goal at no more than the profile velocity (the Dynamixel's
+    Profile Velocity register), as the servo's own trajectory generator does.
 
     Input `motor_position_command` (2, rad). Outputs `desired_state` (4: [theta_d; 0]) for the
-    plant's implicit-PD spools and `clamped` (2, 1 where the command was outside the limits).
+    plant's implicit-PD spools and `clamped` (2, 1 where the goal was outside the limits or not
+    finite). The desired position is discrete state, updated every `period` s and initialized
+    from the input `motor_position` (the spools' actual angles), so a simulation started
+    mid-task does not first wind the spools back to zero.
     """
 
-    def __init__(self, servo: ServoConfig):
+    def __init__(self, servo: ServoConfig, period: float = 0.005):
         super().__init__()
         self._lo, self._hi = servo.position_limits
+        self._step = servo.profile_velocity * period if servo.profile_velocity > 0 else np.inf
         self.DeclareVectorInputPort("motor_position_command", 2)
-        self.DeclareVectorOutputPort("desired_state", 4, self._desired)
+        self.DeclareVectorInputPort("motor_position", 2)
+        self._desired = self.DeclareDiscreteState(2)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclareVectorOutputPort("desired_state", 4, self._calc_desired,
+                                     {self.xd_ticket()})
         self.DeclareVectorOutputPort("clamped", 2, self._clamped)
 
-    def _command(self, context):
+    def goal(self, context) -> np.ndarray:
         u = self.get_input_port(0).Eval(context)
-        return np.where(np.isfinite(u), u, 0.0)
+        return np.clip(np.where(np.isfinite(u), u, self._lo), self._lo, self._hi)
 
-    def _desired(self, context, output: BasicVector):
-        u = np.clip(self._command(context), self._lo, self._hi)
-        output.SetFromVector(np.concatenate([u, np.zeros(2)]))
+    def _initialize(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._desired).SetFromVector(
+            self.get_input_port(1).Eval(context))
+
+    def _update(self, context, discrete_state):
+        d = context.get_discrete_state(self._desired).get_value()
+        goal = self.goal(context)
+        discrete_state.get_mutable_vector(self._desired).SetFromVector(
+            d + np.clip(goal - d, -self._step, self._step))
+
+    def _calc_desired(self, context, output: BasicVector):
+        d = context.get_discrete_state(self._desired).get_value()
+        output.SetFromVector(np.concatenate([d, np.zeros(2)]))
 
     def _clamped(self, context, output: BasicVector):
         u = self.get_input_port(0).Eval(context)
@@ -93,6 +114,10 @@ def MakeHandStation(scenario: Scenario, meshcat=None, hardware: bool = False, lc
     builder.Connect(limiter.GetOutputPort("desired_state"),
                     plant.get_desired_state_input_port(handles.hand))
     builder.ExportInput(limiter.get_input_port(0), "hand.motor_position_command")
+    spools = builder.AddNamedSystem("spool_angles", MatrixGain(
+        np.eye(num_states)[handles.motor_q_index]))
+    builder.Connect(plant.get_state_output_port(), spools.get_input_port())
+    builder.Connect(spools.get_output_port(), limiter.get_input_port(1))
 
     brakes = builder.AddNamedSystem("brake_command", PassThrough(6))
     builder.ExportInput(brakes.get_input_port(), "hand.brake_command")
