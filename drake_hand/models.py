@@ -96,12 +96,13 @@ def _footprint_radius(shape) -> float:
 
 
 def object_sdf(cfg: ObjectConfig, rgba=(0.1, 0.75, 0.2, 1.0), name: str = "object",
-               collision: bool = True) -> str:
+               collision: bool = True, feet: bool = True) -> str:
     """SDF text of the object: a body named `object` with its centre at the shape's centre.
 
     The visual (illustration + perception roles: the ToF beams hit it) is the full shape; the
-    collision geometry is the shape, shortened by a few mm at the bottom for round-bottomed or
-    flat shapes, plus four feet that rest on the table.
+    collision geometry is the shape, shortened by a few mm at the bottom for flat-bottomed
+    shapes, plus four feet that rest on the table (`feet=False`: the full shape only, for an
+    object held in the table plane by a planar joint).
     """
     shape = cfg.shape
     h = object_half_height(shape)
@@ -109,7 +110,7 @@ def object_sdf(cfg: ObjectConfig, rgba=(0.1, 0.75, 0.2, 1.0), name: str = "objec
     mu = cfg.mu_fingertip
     collisions = ""
     if collision:
-        flat = isinstance(shape, (Cylinder, Box))
+        flat = feet and isinstance(shape, (Cylinder, Box))
         shrink = _SIDE_CLEARANCE + 2 * _FOOT_RADIUS if flat else 0.0
         side_pose = f"0 0 {shrink / 2} 0 0 0"
         collisions = f"""

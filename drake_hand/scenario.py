@@ -179,12 +179,18 @@ class ControllerConfig:
     motor_noise_std: float = 0.02
     # Perturb each sequence by a random walk (smooth ramps) instead of independent steps.
     random_walk_noise: bool = True
+    # Also sample, per configuration, the 8 full-speed motor ramps (squeeze, release, roll).
+    ramp_samples: bool = True
     rollout_time_step: float = 0.04
+    # The rollout plant's object: "free" (as the station: a free body on feet, table contact)
+    # or "planar" (a PlanarJoint with viscous damping standing in for table friction).
+    rollout_object_base: str = "free"
+    rollout_planar_damping: list[float] = dc.field(default_factory=lambda: [40.0, 40.0, 0.05])
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
     # rollout_time_step; horizon * horizon_step is the lookahead. The paper's 5 Hz period (0.2)
     # does not fit 297 x 10 rollouts in real time on 2 cores; the controller executes the
     # plan's first 1 / (rate_hz * horizon_step) steps over each control period.
-    horizon_step: float = 0.04
+    horizon_step: float = 0.08
     workers: int = 2
     seed: int = 2
 
@@ -333,6 +339,7 @@ def validate(s: Scenario) -> None:
         raise ScenarioError(f"controller.horizon must be >= 1, got {c.horizon}")
     _positive("controller.lambda_", c.lambda_)
     _positive("controller.rollout_time_step", c.rollout_time_step)
+    _one_of("controller.rollout_object_base", c.rollout_object_base, ("free", "planar"))
     _positive("controller.horizon_step", c.horizon_step)
     if c.workers < 1:
         raise ScenarioError(f"controller.workers must be >= 1, got {c.workers}")

@@ -56,3 +56,25 @@ def test_sim_replay_shows_object_and_beams(tmp_path):
     radius_px = int(0.02 / 0.4 * (HEIGHT - 48))
     patch = green[row - radius_px: row + radius_px, col - radius_px: col + radius_px]
     assert patch.mean() > 0.8, f"object colour fills {patch.mean():.0%} of its region"
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (.ci/run installs it)")
+def test_trial_replay_shows_estimate_and_particles(tmp_path):
+    """`drake-hand trial`'s replay: the estimate (blue, over the green truth) and the particles
+    (orange, drawn above the object's top face) at the object; the free joints (magenta)."""
+    html = tmp_path / "trial.html"
+    r = subprocess.run([sys.executable, "-m", "drake_hand.cli", "trial", "--sensing", "fiducial",
+                        "--duration", "3", "--html", str(html)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    img = screenshot(html, tmp_path / "shot.png")
+    row, col = world_to_pixel((-0.045, 0.045))
+    radius_px = int(0.03 / 0.4 * (HEIGHT - 48))
+    patch = img[row - radius_px: row + radius_px, col - radius_px: col + radius_px]
+    orange = (patch[..., 0] > 0.85) & (patch[..., 1] > 0.4) & (patch[..., 1] < 0.7) & (
+        patch[..., 2] < 0.2)
+    bluish = (patch[..., 2] > 0.55) & (patch[..., 0] < 0.4)
+    magenta = (img[..., 0] > 0.7) & (img[..., 2] > 0.7) & (img[..., 1] < 0.3)
+    assert orange.sum() >= 5, "no particle markers at the object"
+    assert bluish.mean() > 0.3, f"estimate colour fills {bluish.mean():.0%} of the object region"
+    assert magenta.sum() > 20, "no free-joint markers"

@@ -102,6 +102,8 @@ class HybridMPPIController(LeafSystem):
         self._tol = contact_tolerance
         self._lo, self._hi = scenario.servo.position_limits
         self._skip_approach = skip_approach
+        servo = scenario.servo
+        self._windup = 1.0 * servo.current_limit * servo.torque_constant / servo.kp  # rad
 
         self._q_in = self.DeclareVectorInputPort("joint_position_measured", 6)
         self._m_in = self.DeclareVectorInputPort("motor_position_measured", 2)
@@ -207,10 +209,14 @@ class HybridMPPIController(LeafSystem):
             # Hold the last command (or the measured motors) in every configuration.
             start = s.plan[-1] if s.plan.shape[0] > 0 and np.any(s.plan) else m
             s.nominals = self._mppi.initial_nominals(start)
+        # Anti-windup: a goal more than effort_limit / kp ahead of the spool gives the same
+        # (saturated) tendon tension as one just that far ahead, so nominals beyond it only
+        # hide the actions that would relax the squeeze. Keep them within reach.
+        s.nominals = np.minimum(s.nominals, (m + self._windup)[None, None, :])
         x0 = self._rollouts.start_state(q, m, obj)
         rng = np.random.default_rng([self._seed, s.rng_counter])
         s.rng_counter += 1
-        start = s.plan[-1] if s.plan.shape[0] > 0 else m
+        start = np.minimum(s.plan[-1] if s.plan.shape[0] > 0 else m, m + self._windup)
         res = self._mppi.plan(s.nominals, s.config, lambda i, a: self._rollouts.run(x0, i, a), rng,
                               start=start)
         n = self._steps_per_period

@@ -42,6 +42,7 @@ class MPPIParams:
     switch_threshold: float = 0.25
     noise_std: float = 0.02
     random_walk: bool = True
+    ramp_samples: bool = True
     max_step: float = np.inf  # rad per horizon step: the servos' profile velocity
     lo: float = -0.5
     hi: float = 12.0
@@ -54,6 +55,7 @@ class MPPIParams:
         return MPPIParams(samples=c.samples, horizon=c.horizon, lambda_=c.lambda_, c1=c.c1,
                           c2=c.c2, switch_threshold=c.switch_threshold,
                           noise_std=c.motor_noise_std, random_walk=c.random_walk_noise,
+                          ramp_samples=c.ramp_samples,
                           max_step=(scenario.servo.profile_velocity * c.horizon_step
                                     if scenario.servo.profile_velocity > 0 else np.inf),
                           lo=lo, hi=hi)
@@ -70,8 +72,13 @@ def trajectory_cost(not_in_contact, final_xy, goal_xy, c1: float, c2: float) -> 
     return c1 * miss.sum(axis=1) + c2 * d
 
 
+RAMP_DIRECTIONS = np.array([[1, -1], [-1, 1], [1, 0], [0, -1], [-1, 0], [0, 1], [1, 1],
+                            [-1, -1]], dtype=float)
+
+
 def sample_sequences(nominals, per_config: int, noise_std: float, lo: float, hi: float,
-                     rng: np.random.Generator, random_walk: bool = False):
+                     rng: np.random.Generator, random_walk: bool = False,
+                     ramp_step: float = 0.0):
     """nominals (K, T, 2) -> (config_idx (K*per_config,), actions (K*per_config, T, 2)).
 
     Sample 0 of every configuration is its nominal (noise-free); all are clipped to [lo, hi].
@@ -84,6 +91,11 @@ def sample_sequences(nominals, per_config: int, noise_std: float, lo: float, hi:
     noise = rng.normal(0.0, noise_std, size=(K, per_config, T, m))
     if random_walk:
         noise = np.cumsum(noise, axis=2)
+    if ramp_step > 0 and per_config > len(RAMP_DIRECTIONS):
+        # Structured samples: each motor ramped at the servos' full speed, in the directions
+        # that squeeze, release or roll the object (both fingers, one finger, opposite).
+        ramps = (np.arange(1, T + 1)[:, None, None] * ramp_step * RAMP_DIRECTIONS[None]).transpose(1, 0, 2)
+        noise[:, 1: 1 + len(RAMP_DIRECTIONS)] = ramps[None]
     noise[:, 0] = 0.0
     actions = np.clip(nominals[:, None] + noise, lo, hi)
     config_idx = np.repeat(np.arange(K), per_config)
@@ -196,7 +208,9 @@ class HybridMPPI:
         `start` (2,): the motor command being executed, from which sequences are rate-limited."""
         p = self.p
         idx, acts = sample_sequences(nominals, p.per_config, p.noise_std, p.lo, p.hi, rng,
-                                     p.random_walk)
+                                     p.random_walk,
+                                     p.max_step if (p.ramp_samples and np.isfinite(p.max_step))
+                                     else 0.0)
         if start is not None:
             acts = limit_rate(acts, start, p.max_step)
         miss, xy = rollout(idx, acts)

@@ -108,14 +108,20 @@ class RolloutEngine:
         self.workers = int(c.workers if workers is None else workers)
         self._parallel = Parallelism(self.workers)
         self.contact_tolerance = contact_tolerance
+        self.object_base = c.rollout_object_base
         builder = DiagramBuilder()
-        plant, _, h = add_hand_plant(builder, scenario, time_step=self.time_step)
+        plant, _, h = add_hand_plant(builder, scenario, time_step=self.time_step,
+                                     object_base=self.object_base,
+                                     planar_damping=c.rollout_planar_damping)
         self._port = builder.ExportInput(plant.get_desired_state_input_port(h.hand), "desired")
         self.diagram = builder.Build()
         self.plant, self.handles = plant, h
         self.lo, self.hi = scenario.servo.position_limits
         self.nq = plant.num_positions()
-        self._obj_q = h.object_body.floating_positions_start()
+        self._planar = (plant.GetJointByName("object_planar")
+                        if self.object_base == "planar" else None)
+        self._obj_q = (self._planar.position_start() if self._planar is not None
+                       else h.object_body.floating_positions_start())
         self._contexts = []
         for k in range(NUM_CONFIGS):
             ctx = self.diagram.CreateDefaultContext()
@@ -141,11 +147,17 @@ class RolloutEngine:
         for j, v in zip(h.motors, motors):
             j.set_angle(pc, float(v))
         x, y, th = (list(obj_xytheta) + [0.0])[:3]
-        p.SetFreeBodyPose(pc, h.object_body, object_pose(self.scenario, (x, y), th))
+        if self._planar is not None:
+            self._planar.set_pose(pc, [x, y], th)
+        else:
+            p.SetFreeBodyPose(pc, h.object_body, object_pose(self.scenario, (x, y), th))
         return p.GetPositionsAndVelocities(pc).copy()
 
     def object_pose_from_states(self, X) -> tuple[np.ndarray, np.ndarray]:
         """X (nx, n) -> (xy (n, 2), yaw (n,)) of the object."""
+        if self._planar is not None:
+            q = X[self._obj_q: self._obj_q + 3]
+            return q[:2].T.copy(), q[2].copy()
         q = X[self._obj_q: self._obj_q + 7]
         w, x, y, z = q[0], q[1], q[2], q[3]
         yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))

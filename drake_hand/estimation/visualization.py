@@ -33,7 +33,9 @@ class EstimatorVisualizer(LeafSystem):
         self._meshcat = meshcat
         self._prefix = prefix
         self._z = object_half_height(scenario.object.shape)
-        self._plane_z = 0.0725  # just above the hand plane (z = 70 mm), so markers stay visible
+        # Above the object's top face (and the hand plane, z = 70 mm): the top-down camera
+        # would otherwise see the markers hidden inside the object and the estimate.
+        self._plane_z = max(0.0725, 2.0 * self._z + 0.003)
         self._n = int(num_markers)
         self._cloud = point_cloud
         self.DeclareVectorInputPort("object_pose_estimated", 3)

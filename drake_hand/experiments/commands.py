@@ -35,27 +35,37 @@ def _summary_lines(r: dict) -> list[str]:
     ]
 
 
-def _hardware_trial(s, meshcat, duration):
-    """Runs estimator + controller on the hardware interface in real time (no ground truth)."""
-    from pydrake.lcm import DrakeLcm
+def _hardware_trial(s, meshcat, duration, html=None):
+    """Runs estimator + controller on the hardware interface in real time (no ground truth).
 
-    from drake_hand.experiments.trial import build_trial_diagram
-    from drake_hand.station.brakes import StationSimulator
+    Needs a running `drake-hand driver` (or `drake-hand emulate`) on the hardware config's LCM
+    URL; waits for its status before the trial's clock starts.
+    """
+    from drake_hand.experiments.trial import run_hardware_trial, wait_for_status
+    from drake_hand.hardware.config import ConfigError, load_hardware_config
+    from drake_hand.hardware.interface import describe_status, make_drake_lcm
 
-    parts = build_trial_diagram(s, meshcat=meshcat, hardware=True, lcm=DrakeLcm())
-    sim = StationSimulator(parts.diagram, s)
-    sim.simulator.set_target_realtime_rate(1.0)
-    sim.initialize()
-    stale = (parts.diagram.GetOutputPort("hand.status_stale")
-             if parts.diagram.HasOutputPort("hand.status_stale") else None)
-    t = 0.0
-    while t < duration:
-        t += 0.5
-        sim.advance_to(t)
-        est = parts.diagram.GetOutputPort("estimator.object_pose_estimated").Eval(sim.context)
-        flag = stale is not None and stale.Eval(sim.context)[0] > 0.5
-        typer.echo(f"t={t:6.1f} s  estimate ({est[0] * 1e3:6.1f}, {est[1] * 1e3:6.1f}) mm"
-                   + ("  STATUS STALE: motion stopped" if flag else ""))
+    if s.estimator.sensing == "fiducial":
+        typer.echo("error: --sensing fiducial needs ground truth, which only the simulated "
+                   "station has (use proximity or tactile with --hardware)", err=True)
+        raise typer.Exit(2)
+    try:
+        cfg = load_hardware_config()
+    except ConfigError as e:
+        typer.echo(f"error: {e}", err=True)
+        raise typer.Exit(2)
+    lcm = make_drake_lcm(cfg)
+    typer.echo(f"waiting for the driver's status on {cfg.status_channel} "
+               f"({cfg.lcm_url or 'LCM default URL'}) ...")
+    if not wait_for_status(lcm, cfg.status_channel, timeout=10.0):
+        typer.echo("error: no hand status within 10 s: is `drake-hand driver` running?",
+                   err=True)
+        raise typer.Exit(1)
+    r = run_hardware_trial(s, lcm, meshcat=meshcat, duration=duration, echo=typer.echo)
+    station = r["parts"].station
+    typer.echo(describe_status(station, station.GetMyContextFromRoot(r["sim"].context)))
+    if html is not None and meshcat is not None:
+        write_replay(meshcat, html)
 
 
 def register(app: typer.Typer, bench_app: typer.Typer) -> None:
@@ -81,7 +91,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             mc = Meshcat()
             typer.echo(f"meshcat: {mc.web_url()}")
         if hardware:
-            _hardware_trial(s, mc, duration or 120.0)
+            _hardware_trial(s, mc, duration or 120.0, html)
             return
         from drake_hand.experiments.trial import run_trial
 

@@ -41,15 +41,21 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
     Exported ports follow "{system}.{signal}": the station's `hand.*` (and `sim.*` in
     simulation), `estimator.object_pose_estimated`, `estimator.object_pose_covariance`,
     `estimator.particles`, `estimator.rejected_readings`, `controller.diagnostics`.
+    With `meshcat`, the station's layers (hand, true object green, goal red, beams) plus the
+    estimator's (estimate blue, particles orange: "estimator_visualizer") and the controller's
+    (free joints magenta: "controller_visualizer") are drawn, all animated in recordings.
     """
     from drake_hand.control.controller import make_controller
     from drake_hand.estimation.particle_filter import make_estimator
 
+    if hardware and scenario.estimator.sensing == "fiducial":
+        raise ValueError("estimator.sensing = 'fiducial' needs ground truth, which only "
+                         "the simulated station has (use proximity or tactile on hardware)")
     builder = DiagramBuilder()
     station = builder.AddSystem(
         MakeHandStation(scenario, meshcat=meshcat, hardware=hardware, lcm=lcm))
-    estimator = builder.AddNamedSystem("estimator", make_estimator(scenario, meshcat=meshcat))
-    controller = builder.AddNamedSystem("controller", make_controller(scenario, meshcat=meshcat))
+    estimator = builder.AddNamedSystem("estimator", make_estimator(scenario))
+    controller = builder.AddNamedSystem("controller", make_controller(scenario))
 
     joints = station.GetOutputPort("hand.joint_position_measured")
     builder.Connect(joints, estimator.GetInputPort("joint_position_measured"))
@@ -67,11 +73,16 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
     builder.Connect(controller.GetOutputPort("brake_command"),
                     station.GetInputPort("hand.brake_command"))
     if scenario.estimator.sensing == "fiducial":
-        if hardware:
-            raise ValueError("estimator.sensing = 'fiducial' needs ground truth, which only "
-                             "the simulated station has (use proximity or tactile on hardware)")
         builder.Connect(station.GetOutputPort("sim.object_pose"),
                         estimator.GetInputPort("object_pose_true"))
+
+    if meshcat is not None:
+        # make_estimator(meshcat=...) only draws when given the builder: add the layers here.
+        from drake_hand.control.visualization import add_controller_visualization
+        from drake_hand.estimation.visualization import add_estimator_visualization
+
+        add_estimator_visualization(builder, estimator, meshcat, scenario)
+        add_controller_visualization(builder, controller, station, meshcat, scenario)
 
     for i in range(station.num_output_ports()):
         port = station.get_output_port(i)
@@ -89,7 +100,7 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
               max_time: float | None = None) -> dict:
     """Runs the paper's task once in simulation; returns the metrics and the time series."""
-    from drake_hand.control.controller import controller_phase
+    from drake_hand.control.controller import DIAG_PHASE, DIAG_T_CONTACT, PHASE_MPPI
 
     scenario = _seeded(scenario, seed)
     parts = build_trial_diagram(scenario, meshcat=meshcat)
@@ -115,15 +126,17 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
         truth = ports["sim.object_pose"].Eval(root)
         est = ports["estimator.object_pose_estimated"].Eval(root)
         cov = np.asarray(ports["estimator.object_pose_covariance"].Eval(root)).reshape(3, 3)
-        phase = controller_phase(ports["controller.diagnostics"].Eval(root))
-        if phase >= 1 and first_contact is None:
-            first_contact = t
-        series.append(t, truth[:2], est[:2], np.sqrt(np.maximum(np.diag(cov)[:2], 0)), phase)
+        diag = ports["controller.diagnostics"].Eval(root)
+        phase = int(diag[DIAG_PHASE])
+        if first_contact is None and diag[DIAG_T_CONTACT] >= 0:
+            first_contact = float(diag[DIAG_T_CONTACT])
+        series.append(t, truth[:2], est[:2], np.sqrt(np.maximum(np.diag(cov)[:2], 0)),
+                      phase == PHASE_MPPI)
         horiz, planar = goal_errors(truth[:2], goal, task.success_axis)
         err_mm = np.linalg.norm(np.asarray(est[:2]) - truth[:2]) * 1e3
         if bar is not None:
             bar.set_postfix_str(f"goal {horiz * 1e3:5.1f} mm  est err {err_mm:4.1f} mm  "
-                                f"{'MPPI' if phase >= 1 else 'approach'}")
+                                f"{'MPPI' if phase == PHASE_MPPI else 'approach'}")
             bar.n = round(min(t, horizon), 1)
             bar.refresh()
         if first_contact is not None and horiz < task.success_distance:
@@ -168,3 +181,56 @@ def _progress_bar(total: float, enabled: bool):
     return tqdm(total=round(total, 1), unit="sim s", bar_format=(
         "{desc}{percentage:3.0f}%|{bar:20}| t={n:5.1f}/{total:.0f} s [{elapsed}] {postfix}"),
         desc="trial ")
+
+
+def wait_for_status(lcm, channel: str = "HAND_STATUS", timeout: float = 5.0) -> bool:
+    """Blocks until one message arrives on `channel` of the DrakeLcm `lcm` (True) or `timeout`
+    s pass (False). The hardware trial waits for the driver before it starts its clock, since
+    the controller's approach is timed from t = 0."""
+    got = [False]  # DrakeLcm cannot unsubscribe: the handler only sets a flag
+    lcm.Subscribe(channel, lambda data: got.__setitem__(0, True))
+    end = time.monotonic() + timeout
+    while not got[0] and time.monotonic() < end:
+        lcm.HandleSubscriptions(50)
+    return got[0]
+
+
+def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 120.0,
+                       echo=print, on_step=None, step: float = 1.0 / 30.0,
+                       report_period: float = 0.5) -> dict:
+    """Runs estimator + controller on the hardware interface in real time (no ground truth).
+
+    The Diagram's time follows the wall clock (advanced every `step` s; `on_step()` is called
+    before each advance, e.g. a test's driver.step()). Every `report_period` s a line with the
+    estimate (and STATUS STALE when the interface holds the hand) goes to `echo`. Returns the
+    parts, the final time and the estimates [(t, x, y, theta)].
+    """
+    parts = build_trial_diagram(scenario, meshcat=meshcat, hardware=True, lcm=lcm)
+    sim = StationSimulator(parts.diagram, scenario)
+    if meshcat is not None:
+        meshcat.StartRecording(frames_per_second=15.0)
+    sim.initialize()
+    root = sim.context
+    est_port = parts.diagram.GetOutputPort("estimator.object_pose_estimated")
+    stale_port = parts.diagram.GetOutputPort("hand.status_stale")
+    estimates = []
+    wall0 = time.monotonic()
+    next_report = 0.0
+    t = 0.0
+    try:
+        while t < duration:
+            if on_step is not None:
+                on_step()
+            t = min(duration, max(root.get_time(), time.monotonic() - wall0))
+            sim.advance_to(t)
+            if t >= next_report - 1e-9:
+                next_report += report_period
+                est = np.asarray(est_port.Eval(root))
+                estimates.append([t, *est[:3]])
+                stale = stale_port.Eval(root)[0] > 0.5
+                echo(f"t={t:6.1f} s  estimate ({est[0] * 1e3:6.1f}, {est[1] * 1e3:6.1f}) mm"
+                     + ("  STATUS STALE: motion stopped, brakes engaged" if stale else ""))
+            time.sleep(max(0.0, wall0 + t + step - time.monotonic()))
+    except KeyboardInterrupt:
+        echo(f"interrupted at t = {t:.1f} s (the driver holds the hand once commands stop)")
+    return {"parts": parts, "sim": sim, "time": t, "estimates": estimates}

@@ -17,7 +17,7 @@ from pydrake.multibody.plant import (
     MultibodyPlant,
     MultibodyPlantConfig,
 )
-from pydrake.multibody.tree import PdControllerGains
+from pydrake.multibody.tree import FixedOffsetFrame, PdControllerGains
 
 from drake_hand.models import HAND_URL, TABLE_URL, make_parser, object_half_height, object_sdf
 from drake_hand.scenario import Scenario
@@ -58,11 +58,16 @@ def plant_config(scenario: Scenario, time_step: float | None = None) -> Multibod
 
 def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
                    with_table: bool = True, time_step: float | None = None,
-                   object_collision: bool = True, finger_position_control: bool = False):
+                   object_collision: bool = True, finger_position_control: bool = False,
+                   object_base: str = "free", planar_damping=(40.0, 40.0, 0.05)):
     """Adds plant + scene graph to `builder`, loads hand, table and object, finalizes.
 
     Returns (plant, scene_graph, HandHandles). The object's default pose is the scenario's
     initial pose, resting on the table; the finger joints and motors default to 0.
+
+    object_base="planar" (a coarser model, for rollouts) puts the object on a PlanarJoint in
+    the table plane instead of a free body resting on feet; the table's Coulomb friction is
+    then approximated by the joint's viscous damping `planar_damping` (N s/m, N s/m, N m s).
 
     finger_position_control=True makes a kinematic-hand variant for models that replay
     measured joint motion (e.g. the estimator's motion model): every finger joint gets a stiff
@@ -76,7 +81,19 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
     obj = None
     if with_object:
         (obj,) = parser.AddModelsFromString(
-            object_sdf(scenario.object, collision=object_collision), "sdf")
+            object_sdf(scenario.object, collision=object_collision,
+                       feet=object_base == "free"), "sdf")
+        if object_base == "planar":
+            from pydrake.multibody.tree import PlanarJoint
+
+            body = plant.GetBodyByName("object", obj)
+            plane = plant.AddFrame(FixedOffsetFrame(
+                "table_plane", plant.world_frame(),
+                RigidTransform([0, 0, object_half_height(scenario.object.shape)])))
+            plant.AddJoint(PlanarJoint("object_planar", plane, body.body_frame(),
+                                       damping=np.asarray(planar_damping, float)))
+        elif object_base != "free":
+            raise ValueError(f"object_base must be 'free' or 'planar', got {object_base!r}")
     if finger_position_control:
         for name in JOINT_NAMES:
             joint = plant.GetJointByName(name, hand)
@@ -122,8 +139,12 @@ def _configure(plant: MultibodyPlant, scenario: Scenario, hand, obj, table,
     if obj is not None:
         object_body = plant.GetBodyByName("object", obj)
     plant.Finalize()
-    if object_body is not None:
+    if object_body is not None and object_body.is_floating_base_body():
         plant.SetDefaultFloatingBaseBodyPose(object_body, initial_object_pose(scenario))
+    elif object_body is not None:
+        planar = plant.GetJointByName("object_planar", obj)
+        planar.set_default_translation(scenario.object.initial_xy)
+        planar.set_default_rotation(scenario.object.initial_theta)
     return HandHandles(
         hand=hand, object=obj, table=table, joints=joints, motors=motors,
         tof_frames=tuple(plant.GetFrameByName(n, hand) for n in TOF_FRAME_NAMES),

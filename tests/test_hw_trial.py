@@ -1,0 +1,159 @@
+"""The trial Diagram on the (emulated) hardware, in one process on one DrakeLcm("memq://"):
+
+emulated servos + board driven by the simulated station's physics (SimulatedHandPhysics, its own
+thread), the real HandDriver (stepped from the test thread), and
+build_trial_diagram(hardware=True): the estimator and the controller on the LCM interface,
+advanced to the wall clock between driver steps (as tests/test_hw_end_to_end.py does).
+"""
+
+import time
+
+import numpy as np
+import pytest
+from pydrake.lcm import DrakeLcm
+
+from drake_hand.hardware.config import HardwareConfig
+from drake_hand.hardware.driver import HandDriver
+from drake_hand.hardware.emulated_hand import EmulatedHand
+from drake_hand.hardware.interface import DrakeLcmAdapter
+from drake_hand.hardware.servo_emulator import counts_to_rad
+from drake_hand.hardware.sim_physics import SimulatedHandPhysics
+from drake_hand.station.brakes import StationSimulator
+
+
+class HardwareTrial:
+    def __init__(self, scenario, tmp_path, build: bool = True):
+        from drake_hand.experiments.trial import build_trial_diagram
+
+        self.hand = EmulatedHand(tmp_path / "dev")
+        self.cfg = HardwareConfig(dynamixel_port=self.hand.dynamixel_port,
+                                  board_port=self.hand.board_port, servo_timeout_ms=50.0,
+                                  lcm_url="memq://", status_max_age=0.2)
+        self.physics = SimulatedHandPhysics(scenario, self.cfg).attach(self.hand)
+        self.hand.start()
+        self.physics.start()
+        self.lcm = DrakeLcm("memq://")
+        self.driver = HandDriver(self.cfg, DrakeLcmAdapter(self.lcm))
+        self.driver.start()
+        if not build:
+            return
+        self.parts = build_trial_diagram(scenario, hardware=True, lcm=self.lcm)
+        self.sim = StationSimulator(self.parts.diagram, scenario)
+        self.sim.initialize()
+        self.t0 = time.monotonic()
+        self.driver_running = True
+        self.log = []  # (t, estimate, motor command, servo goals, stale, ranges)
+
+    def close(self):
+        self.driver.shutdown()
+        self.physics.stop()
+        self.hand.stop()
+
+    def out(self, name):
+        return np.array(self.parts.diagram.GetOutputPort(name).Eval(self.sim.context))
+
+    def servo_goals(self):
+        return np.array([counts_to_rad(self.hand.servos.servos[i].get("goal_position"))
+                         for i in self.cfg.servo_ids])
+
+    def run(self, seconds, until=None):
+        t_end = time.monotonic() + seconds
+        while time.monotonic() < t_end:
+            t = time.monotonic()
+            if self.driver_running:
+                self.driver.step()
+            self.sim.advance_to(max(self.sim.context.get_time(), time.monotonic() - self.t0))
+            assert self.physics.error is None, self.physics.error
+            self.log.append((self.sim.context.get_time(),
+                             self.out("estimator.object_pose_estimated"),
+                             self.out("controller.motor_position_command"),
+                             self.servo_goals(), self.out("hand.status_stale")[0],
+                             self.out("hand.tof_range_measured")))
+            if until is not None and until():
+                return True
+            time.sleep(max(0.0, 1 / 30 - (time.monotonic() - t)))
+        return False
+
+
+@pytest.fixture
+def hw_trial(scenario, tmp_path):
+    scenario.estimator.sensing = "proximity"
+    scenario.estimator.num_particles = 200
+    rig = HardwareTrial(scenario, tmp_path)
+    yield rig
+    rig.close()
+
+
+def test_hardware_trial_diagram(hw_trial, scenario):
+    rig = hw_trial
+    names = {rig.parts.diagram.get_output_port(i).get_name()
+             for i in range(rig.parts.diagram.num_output_ports())}
+    assert not [n for n in names if n.startswith("sim.")], sorted(names)
+    assert {"hand.joint_position_measured", "hand.tof_range_measured", "hand.status_stale",
+            "estimator.object_pose_estimated", "controller.diagnostics"} <= names
+    assert rig.run(2.0, until=lambda: rig.out("hand.status_stale")[0] == 0)
+
+    # the approach starts (stage 0 at 0.2 s): run until the servo goals follow the commands
+    def moving():
+        cmd = rig.out("controller.motor_position_command")
+        return np.abs(cmd).max() > 0.3 and np.abs(rig.servo_goals()).max() > 0.3
+    assert rig.run(4.0, until=moving), rig.log[-1]
+    rig.run(1.5)  # the fingers flex: some beams see the other finger / the object
+    cmd = rig.out("controller.motor_position_command")
+    # the driver sends the interface's command (motor_directions 1, zero offsets 0: servo rad =
+    # motor rad); the controller ramps, so allow one status period of lag
+    np.testing.assert_allclose(rig.servo_goals(), cmd, atol=0.15)
+    assert not rig.driver.safe_state
+    # the estimator gets the joints and the ranges over LCM (not zeros), and keeps the object
+    # near its initial pose while the fingers approach
+    q = rig.out("hand.joint_position_measured")
+    np.testing.assert_allclose(q, rig.physics.joint_angles(), atol=0.05)
+    assert np.abs(q).max() > 0.05, q
+    tof = np.array([row[5] for row in rig.log])
+    assert tof.shape[1] == 8 and np.all((tof >= 0) & (tof <= 255))
+    assert tof.min() < 255, "no ToF reading with a target arrived over LCM"
+    for t, est, *_ in rig.log:
+        assert np.linalg.norm(est[:2] - np.asarray(scenario.object.initial_xy)) < 0.015, (t, est)
+    np.testing.assert_allclose(rig.physics.object_pose()[:2], scenario.object.initial_xy,
+                               atol=0.005)
+
+    # the driver stops: the status goes stale and the interface holds (all brakes, motors held)
+    rig.driver_running = False
+    assert rig.run(1.0, until=lambda: rig.out("hand.status_stale")[0] == 1)
+    rig.run(0.1)
+    assert rig.out("hand.status_stale")[0] == 1
+    assert rig.out("hand.command_held")[0] == 1
+    np.testing.assert_array_equal(rig.out("hw.brake_commanded"), np.ones(6))
+    np.testing.assert_allclose(rig.out("hw.motor_position_commanded"),
+                               rig.out("hand.motor_position_measured"))
+
+
+def test_run_hardware_trial(scenario, tmp_path):
+    """`drake-hand trial --hardware`'s loop (run_hardware_trial), the driver stepped in it."""
+    from drake_hand.experiments.trial import run_hardware_trial, wait_for_status
+
+    scenario.estimator.num_particles = 200
+    rig = HardwareTrial(scenario, tmp_path, build=False)
+    lines = []
+    try:
+        def step():
+            rig.driver.step()
+            assert rig.physics.error is None, rig.physics.error
+
+        for _ in range(20):  # the driver publishes its status from its steps
+            step()
+            if wait_for_status(rig.lcm, rig.cfg.status_channel, timeout=0.1):
+                break
+        else:
+            pytest.fail("no status from the driver")
+        r = run_hardware_trial(scenario, rig.lcm, duration=2.0, echo=lines.append,
+                               on_step=step)
+        goals = rig.servo_goals()
+    finally:
+        rig.close()
+    assert r["time"] == pytest.approx(2.0)
+    assert len(lines) >= 4 and all(line.startswith("t=") for line in lines), lines
+    assert "STALE" not in lines[-1], lines
+    est = np.array(r["estimates"])
+    assert np.all(np.linalg.norm(est[:, 1:3] - scenario.object.initial_xy, axis=1) < 0.015)
+    assert np.abs(goals).max() > 0.3, goals  # the approach's first stage reached the servos

@@ -1,0 +1,208 @@
+"""The trial Diagram (station + estimator + controller), `drake-hand trial`, metrics and report."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
+from drake_hand.experiments.report import results_table, significance
+from drake_hand.experiments.trial import build_trial_diagram
+
+DOCUMENTED = ("hand.motor_position_command", "hand.brake_command")
+DOCUMENTED_OUT = ("hand.joint_position_measured", "hand.tof_range_measured",
+                  "hand.motor_position_measured", "sim.object_pose",
+                  "sim.query_object", "sim.contact_results", "sim.tof_range_true",
+                  "sim.plant_state", "estimator.object_pose_estimated",
+                  "estimator.object_pose_covariance", "estimator.particles",
+                  "estimator.rejected_readings", "controller.diagnostics")
+
+
+def output_names(system) -> set[str]:
+    return {system.get_output_port(i).get_name() for i in range(system.num_output_ports())}
+
+
+def sim_inputs(parts) -> list[tuple[str, str]]:
+    """(reader input, station sim.* output) for every connection from a sim.* port."""
+    out = []
+    for (reader, i), (source, o) in parts.diagram.connection_map().items():
+        name = source.get_output_port(o).get_name()
+        if source is parts.station and name.startswith("sim."):
+            out.append((f"{reader.get_name()}.{reader.get_input_port(i).get_name()}", name))
+    return out
+
+
+@pytest.mark.parametrize("sensing", ["proximity", "fiducial"])
+def test_trial_diagram_ports_and_no_ground_truth(scenario, sensing):
+    scenario.estimator.sensing = sensing
+    scenario.estimator.num_particles = 100
+    parts = build_trial_diagram(scenario)
+    names = output_names(parts.diagram)
+    missing = [n for n in DOCUMENTED_OUT if n not in names]
+    assert not missing, (missing, sorted(names))
+    # every station output is exported under its own name; the station's inputs are driven by
+    # the controller, so the trial Diagram has no inputs
+    assert output_names(parts.station) <= names
+    assert parts.diagram.num_input_ports() == 0
+    assert all(parts.station.HasInputPort(n) for n in DOCUMENTED)
+    expected = ([("estimator.object_pose_true", "sim.object_pose")]
+                if sensing == "fiducial" else [])
+    assert sim_inputs(parts) == expected
+    # the controller reads only the station's hand.* ports and the estimate
+    readers = {(r.get_name(), r.get_input_port(i).get_name()): (s.get_name(),
+                                                              s.get_output_port(o).get_name())
+               for (r, i), (s, o) in parts.diagram.connection_map().items()}
+    ctl = {k[1]: v for k, v in readers.items() if k[0] == "controller"}
+    assert ctl == {
+        "joint_position_measured": ("hand_station", "hand.joint_position_measured"),
+        "motor_position_measured": ("hand_station", "hand.motor_position_measured"),
+        "object_pose_estimated": ("estimator", "object_pose_estimated")}
+
+
+def test_trial_diagram_meshcat_layers(scenario):
+    from pydrake.geometry import Meshcat
+
+    scenario.estimator.num_particles = 100
+    meshcat = Meshcat()
+    parts = build_trial_diagram(scenario, meshcat=meshcat)
+    for name in ("estimator_visualizer", "controller_visualizer"):
+        assert parts.diagram.HasSubsystemNamed(name), name
+    for path in ("/drake/estimator/object", "/drake/estimator/particles/p0",
+                 "/drake/controller/free/left_j0", "/drake/controller/braked/right_j2"):
+        assert meshcat.HasPath(path), path
+    # the controller layer's joint positions: straight fingers at x = -/+ b, y increasing
+    vis = parts.diagram.GetSubsystemByName("controller_visualizer")
+    xy = vis.joint_positions(np.zeros(6))
+    assert np.all(xy[:3, 0] < 0) and np.all(xy[3:, 0] > 0)
+    assert np.all(np.diff(xy[:3, 1]) > 0) and np.all(np.diff(xy[3:, 1]) > 0)
+
+
+def test_hardware_fiducial_is_refused(scenario):
+    scenario.estimator.sensing = "fiducial"
+    with pytest.raises(ValueError, match="fiducial"):
+        build_trial_diagram(scenario, hardware=True)
+
+
+def test_trial_command_json(tmp_path):
+    out = tmp_path / "t.json"
+    r = subprocess.run([sys.executable, "-m", "drake_hand.cli", "trial", "--sensing", "fiducial",
+                        "--duration", "4", "--json", str(out)],
+                       capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-3000:]
+    d = json.loads(out.read_text())
+    for key in ("sensing", "seed", "success", "avg_pose_error_mm", "final_goal_distance_mm",
+                "final_horizontal_error_mm", "execution_time_s", "wall_time_s",
+                "real_time_factor", "series"):
+        assert key in d, key
+    assert d["sensing"] == "fiducial" and d["avg_pose_error_mm"] is None
+    assert d["success"] is False  # 4 s is the approach only
+    s = d["series"]
+    assert len(s["t"]) == len(s["true_xy"]) == len(s["est_xy"]) >= 40
+    assert s["t"][-1] == pytest.approx(4.0)
+    # the object has not moved far from its initial pose and fiducial tracks it
+    np.testing.assert_allclose(s["true_xy"][0], [-0.045, 0.045], atol=0.003)
+    err = np.linalg.norm(np.subtract(s["est_xy"], s["true_xy"]), axis=1)
+    assert err[-1] < 0.005
+    assert d["final_horizontal_error_mm"] == pytest.approx(
+        abs(s["true_xy"][-1][0] - 0.045) * 1e3, abs=1e-6)
+    assert "success" in r.stdout and "avg pose error     n/a" in r.stdout
+
+
+# ---------------------------------------------------------------------------- metrics
+GOAL = (0.045, 0.045)
+
+
+def test_goal_errors_success_on_x_alone():
+    # 0.5 mm from the goal along x, 7 mm along y: the paper counts this as a success
+    horiz, planar = goal_errors([0.0445, 0.052], GOAL, "x")
+    assert horiz == pytest.approx(0.0005)
+    assert planar == pytest.approx(np.hypot(0.0005, 0.007))
+    h2, p2 = goal_errors([0.0445, 0.052], GOAL, "xy")
+    assert h2 == pytest.approx(planar) and p2 == pytest.approx(planar)
+    # vectorized over samples
+    h, p = goal_errors(np.array([[0.0, 0.045], [0.045, 0.05]]), GOAL)
+    np.testing.assert_allclose(h, [0.045, 0.0])
+    np.testing.assert_allclose(p, [0.045, 0.005])
+
+
+def _series(errors_before, errors_after, final_true=(0.0445, 0.052)):
+    s = TrialSeries()
+    n0 = len(errors_before)
+    for k, e in enumerate(list(errors_before) + list(errors_after)):
+        t = 0.1 * k
+        true = (-0.045 + 0.001 * k, 0.045) if k < n0 + len(errors_after) - 1 else final_true
+        s.append(t, true, (true[0] + e, true[1]), (0.001, 0.001), k >= n0)
+    return s
+
+
+def test_summarize_error_after_first_contact_only():
+    s = _series([0.05] * 10, [0.002, 0.004, 0.006])  # contact at t = 1.0 s (sample 10)
+    r = summarize(s, GOAL, first_contact_time=1.0, success_time=1.2, sensing="proximity")
+    assert r["success"] is True
+    assert r["avg_pose_error_mm"] == pytest.approx(4.0)  # not polluted by the 50 mm before
+    assert r["final_horizontal_error_mm"] == pytest.approx(0.5)
+    assert r["final_goal_distance_mm"] == pytest.approx(np.hypot(0.5, 7.0))
+    assert r["execution_time_s"] == pytest.approx(0.2)
+    assert r["first_contact_time_s"] == 1.0
+
+
+def test_summarize_failure_fiducial_and_no_contact():
+    s = _series([0.05] * 10, [0.002] * 5, final_true=(0.02, 0.045))
+    r = summarize(s, GOAL, 1.0, None, "fiducial")
+    assert r["success"] is False and r["avg_pose_error_mm"] is None
+    assert r["execution_time_s"] == pytest.approx(0.4)  # to the end of the trial
+    assert r["final_horizontal_error_mm"] == pytest.approx(25.0)
+    r = summarize(s, GOAL, None, None, "proximity")
+    assert r["avg_pose_error_mm"] is None and r["execution_time_s"] is None
+    assert r["first_contact_time_s"] is None
+
+
+# ---------------------------------------------------------------------------- report
+def _result(sensing, err, dist, time_s, success=True):
+    return {"sensing": sensing, "seed": 0, "success": success, "avg_pose_error_mm": err,
+            "final_goal_distance_mm": dist, "execution_time_s": time_s,
+            "real_time_factor": 0.5, "first_contact_time_s": 6.0, "series": {}}
+
+
+def _results():
+    prox = [_result("proximity", e, d, t) for e, d, t in
+            ((3.0, 7.0, 20.0), (4.0, 8.0, 25.0), (5.0, 7.5, 30.0), (3.5, 8.5, 22.0))]
+    tact = [_result("tactile", e, d, t) for e, d, t in
+            ((9.0, 12.0, 40.0), (10.0, 14.0, 45.0), (11.0, 13.0, 50.0))]
+    tact.append(_result("tactile", 20.0, 40.0, 60.0, success=False))
+    fid = [_result("fiducial", None, 6.0, 15.0), _result("fiducial", None, 7.0, 17.0)]
+    return fid + prox + tact
+
+
+def test_results_table():
+    table = results_table(_results())
+    lines = table.splitlines()
+    assert lines[0].startswith("| | Avg. pose err. (mm) | Success")
+    rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]]
+            for line in lines[2:]}
+    assert list(rows) == ["fiducial", "proximity", "tactile"]
+    assert rows["fiducial"][0] == "-" and rows["fiducial"][1] == "2/2"
+    assert rows["proximity"][0] == f"{np.mean([3, 4, 5, 3.5]):.1f} ± {np.std([3, 4, 5, 3.5]):.1f}"
+    assert rows["tactile"][1] == "3/4"
+    # execution time over successful trials only; goal distance over all
+    assert rows["tactile"][3] == f"{np.mean([40, 45, 50]):.1f} ± {np.std([40, 45, 50]):.1f}"
+    assert rows["tactile"][2].startswith(f"{np.mean([12, 14, 13, 40]):.1f}")
+
+
+def test_significance_mann_whitney():
+    sig = significance(_results())
+    assert set(sig) == {"avg_pose_error_mm", "final_goal_distance_mm", "execution_time_s"}
+    ref = stats.mannwhitneyu([3.0, 4.0, 5.0, 3.5], [9.0, 10.0, 11.0, 20.0],
+                             alternative="two-sided")
+    assert sig["avg_pose_error_mm"]["U"] == pytest.approx(ref.statistic)
+    assert sig["avg_pose_error_mm"]["p"] == pytest.approx(ref.pvalue)
+    assert sig["avg_pose_error_mm"]["n_proximity"] == 4
+    assert sig["avg_pose_error_mm"]["n_tactile"] == 4
+    assert sig["avg_pose_error_mm"]["U"] == 0.0  # every proximity error below every tactile
+    # with fewer than two values per group there is no test
+    assert significance([r for r in _results() if r["sensing"] != "tactile"]) == {}
