@@ -44,7 +44,7 @@ def world_to_pixel(xy, center=(0.0, 0.06), half_height=0.2, top_bar=48):
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (.ci/run installs it)")
 def test_sim_replay_shows_object_and_beams(tmp_path):
     html = tmp_path / "replay.html"
-    r = subprocess.run([sys.executable, "-m", "drake_hand.cli", "sim", "--duration", "3.5",
+    r = subprocess.run([sys.executable, "-m", "drake_hand.cli", "sim", "--duration", "7.5",
                         "--html", str(html)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     img = screenshot(html, tmp_path / "shot.png")

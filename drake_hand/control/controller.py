@@ -37,8 +37,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_hand.control.grasp import (FingertipKinematics, brake_sequence_to, pad_gaps,
-                                      preset_grasp)
+from drake_hand.control.grasp import (FingertipKinematics, brake_sequence_to,
+                                      motor_angles_for, pad_gaps, preset_grasp)
 from drake_hand.control.mppi import HybridMPPI, MPPIParams
 from drake_hand.control.rollout import BRAKE_CONFIGS, NUM_CONFIGS, RolloutEngine
 from drake_hand.scenario import Scenario
@@ -80,7 +80,7 @@ class HybridMPPIController(LeafSystem):
                  workers: int | None = None, skip_approach: bool = False,
                  stage_settle: float = 0.4,
                  close_rate: float = 0.25, close_timeout: float = 3.0,
-                 contact_tolerance: float = 0.001):
+                 contact_tolerance: float = 0.001, slack_margin: float = 0.05):
         super().__init__()
         self._scenario = scenario
         c = scenario.controller
@@ -103,7 +103,8 @@ class HybridMPPIController(LeafSystem):
         self._lo, self._hi = scenario.servo.position_limits
         self._skip_approach = skip_approach
         servo = scenario.servo
-        self._windup = 1.0 * servo.current_limit * servo.torque_constant / servo.kp  # rad
+        self._windup = 1.5 * servo.current_limit * servo.torque_constant / servo.kp  # rad
+        self._slack_margin = slack_margin  # rad of the motor
 
         self._q_in = self.DeclareVectorInputPort("joint_position_measured", 6)
         self._m_in = self.DeclareVectorInputPort("motor_position_measured", 2)
@@ -212,11 +213,16 @@ class HybridMPPIController(LeafSystem):
         # Anti-windup: a goal more than effort_limit / kp ahead of the spool gives the same
         # (saturated) tendon tension as one just that far ahead, so nominals beyond it only
         # hide the actions that would relax the squeeze. Keep them within reach.
-        s.nominals = np.minimum(s.nominals, (m + self._windup)[None, None, :])
+        # Likewise a goal far below the taut-tendon angle only leaves slack that must be wound
+        # back before the finger can push again (a slack finger is held by friction on the
+        # object, not by its spring): keep nominals within `slack_margin` of taut.
+        hi = m + self._windup
+        lo = np.minimum(motor_angles_for(self._scenario, q) - self._slack_margin, hi)
+        s.nominals = np.clip(s.nominals, lo[None, None, :], hi[None, None, :])
         x0 = self._rollouts.start_state(q, m, obj)
         rng = np.random.default_rng([self._seed, s.rng_counter])
         s.rng_counter += 1
-        start = np.minimum(s.plan[-1] if s.plan.shape[0] > 0 else m, m + self._windup)
+        start = np.clip(s.plan[-1] if s.plan.shape[0] > 0 else m, lo, hi)
         res = self._mppi.plan(s.nominals, s.config, lambda i, a: self._rollouts.run(x0, i, a), rng,
                               start=start)
         n = self._steps_per_period

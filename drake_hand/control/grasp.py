@@ -99,7 +99,7 @@ def preset_grasp(scenario: Scenario, xy=None, squeeze: float = 0.002,
         dist = np.linalg.norm(v, axis=1)
         u = v / dist[:, None]
         return np.concatenate([
-            (dist - (radius + PAD_RADIUS - squeeze)) * 100.0,
+            (dist - (radius + PAD_RADIUS - squeeze)) * 400.0,
             (n[:, 0] * u[:, 1] - n[:, 1] * u[:, 0]) * 1.5,  # object ahead of the module arc
             (u[0] + u[1]) * 1.0,  # antipodal contacts
             0.05 * (q6.reshape(2, 3) - q6.reshape(2, 3).mean(axis=1, keepdims=True)).ravel(),

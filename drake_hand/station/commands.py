@@ -58,7 +58,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
     @app.command()
     def sim(
         scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (default: diagrams/default.yaml)."),
-        duration: float = typer.Option(4.0, help="Simulated time (s)."),
+        duration: float = typer.Option(8.0, help="Simulated time (s); the approach takes about 6.5 s."),
         html: Optional[Path] = typer.Option(None, help="Write a self-contained Meshcat replay here."),
         meshcat: bool = typer.Option(False, "--meshcat", help="Serve the live viewer and print its URL."),
     ):
