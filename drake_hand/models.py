@@ -40,6 +40,25 @@ def make_parser(plant, scene_graph=None) -> Parser:
     return parser
 
 
+OBJECT_RGBA = (0.1, 0.75, 0.2, 1.0)  # the ground-truth object is drawn green
+
+
+def object_geometry(shape):
+    """The pydrake Shape of a scenario object shape (object frame at its centre)."""
+    from pydrake.geometry import Box as DBox, Capsule as DCapsule, Cylinder as DCylinder
+    from pydrake.geometry import Sphere as DSphere
+
+    if isinstance(shape, Cylinder):
+        return DCylinder(shape.radius, shape.height)
+    if isinstance(shape, Box):
+        return DBox(*shape.size)
+    if isinstance(shape, Sphere):
+        return DSphere(shape.radius)
+    if isinstance(shape, Capsule):
+        return DCapsule(shape.radius, shape.length)
+    raise TypeError(f"unknown object shape {shape!r}")
+
+
 def object_half_height(shape) -> float:
     """Half the object's extent along z (m): the height of its centre above the table."""
     if isinstance(shape, Cylinder):
@@ -95,7 +114,7 @@ def _footprint_radius(shape) -> float:
     return 0.8 * shape.radius
 
 
-def object_sdf(cfg: ObjectConfig, rgba=(0.1, 0.75, 0.2, 1.0), name: str = "object",
+def object_sdf(cfg: ObjectConfig, rgba=OBJECT_RGBA, name: str = "object",
                collision: bool = True, feet: bool = True) -> str:
     """SDF text of the object: a body named `object` with its centre at the shape's centre.
 

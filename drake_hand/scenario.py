@@ -180,7 +180,7 @@ class ControllerConfig:
     # Perturb each sequence by a random walk (smooth ramps) instead of independent steps.
     random_walk_noise: bool = True
     # Also sample, per configuration, the 8 full-speed motor ramps (squeeze, release, roll).
-    ramp_samples: bool = False
+    ramp_samples: bool = True
     rollout_time_step: float = 0.04
     # The rollout plant's object: "free" (as the station: a free body on feet, table contact)
     # or "planar" (a PlanarJoint with viscous damping standing in for table friction).

@@ -103,7 +103,7 @@ class HybridMPPIController(LeafSystem):
         self._lo, self._hi = scenario.servo.position_limits
         self._skip_approach = skip_approach
         servo = scenario.servo
-        self._windup = 1.5 * servo.current_limit * servo.torque_constant / servo.kp  # rad
+        self._windup = 1.0 * servo.current_limit * servo.torque_constant / servo.kp  # rad
         self._slack_margin = slack_margin  # rad of the motor
 
         self._q_in = self.DeclareVectorInputPort("joint_position_measured", 6)

@@ -18,7 +18,8 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_hand.models import object_half_height
 from drake_hand.scenario import Scenario
-from drake_hand.station.visualization import ESTIMATE_RGBA, PARTICLE_RGBA, object_shape_geometry
+from drake_hand.models import object_geometry
+from drake_hand.station.visualization import ESTIMATE_RGBA, PARTICLE_RGBA
 
 __all__ = ["EstimatorVisualizer", "add_estimator_visualization"]
 
@@ -42,7 +43,7 @@ class EstimatorVisualizer(LeafSystem):
         self.DeclareAbstractInputPort("particles", AbstractValue.Make(np.zeros((1, 2))))
         self.DeclarePeriodicPublishEvent(period, 0.0, self._draw)
         self.DeclareForcedPublishEvent(self._draw)
-        meshcat.SetObject(f"{prefix}/object", object_shape_geometry(scenario.object.shape),
+        meshcat.SetObject(f"{prefix}/object", object_geometry(scenario.object.shape),
                           ESTIMATE_RGBA)
         for k in range(self._n):
             meshcat.SetObject(f"{prefix}/particles/p{k}", Sphere(marker_radius), PARTICLE_RGBA)

@@ -48,13 +48,14 @@ def goal_errors(true_xy, goal_xy, axis: str = "x"):
 
 
 def summarize(series: TrialSeries, goal_xy, first_contact_time: float | None,
-              success_time: float | None, sensing: str) -> dict:
+              success_time: float | None, sensing: str, success_axis: str = "x") -> dict:
     """The metrics of one trial (mm, s), as in the paper's table."""
     t, true_xy, est_xy = series.arrays()
     after = t >= (first_contact_time if first_contact_time is not None else np.inf)
     err = np.linalg.norm(est_xy - true_xy, axis=1) * 1e3
     avg_err = float(np.mean(err[after])) if sensing != "fiducial" and after.any() else None
-    horiz, planar = goal_errors(true_xy[-1], goal_xy) if len(t) else (np.nan, np.nan)
+    horiz, planar = (goal_errors(true_xy[-1], goal_xy, success_axis) if len(t)
+                     else (np.nan, np.nan))
     end = success_time if success_time is not None else (t[-1] if len(t) else np.nan)
     return {
         "success": success_time is not None,

@@ -21,7 +21,7 @@ def _fmt(v):
 
 
 def results_table(results) -> str:
-    """The paper's Table I as Markdown (goal distance and time over successful trials too)."""
+    """The paper's Table I as Markdown (execution time over successful trials, as the paper)."""
     rows = ["| | Avg. pose err. (mm) | Success | Goal dist (mm) | Exec. time (s) | RTF |",
             "|---|---|---|---|---|---|"]
     for mode in MODES:
@@ -41,8 +41,9 @@ def significance(results) -> dict:
     """Two-sided Mann-Whitney U tests, proximity vs tactile (the paper's comparisons)."""
     out = {}
     for key in ("avg_pose_error_mm", "final_goal_distance_mm", "execution_time_s"):
-        a = _values(results, "proximity", key)
-        b = _values(results, "tactile", key)
+        successful = key == "execution_time_s"  # as in the table: successful trials only
+        a = _values(results, "proximity", key, successful)
+        b = _values(results, "tactile", key, successful)
         if len(a) >= 2 and len(b) >= 2:
             res = stats.mannwhitneyu(a, b, alternative="two-sided")
             out[key] = {"U": float(res.statistic), "p": float(res.pvalue),

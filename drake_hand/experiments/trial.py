@@ -153,7 +153,7 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
         bar.close()
     result = {"sensing": scenario.estimator.sensing, "seed": scenario.estimator.seed}
     result.update(summarize(series, goal, first_contact, success_time,
-                            scenario.estimator.sensing))
+                            scenario.estimator.sensing, task.success_axis))
     result["wall_time_s"] = wall
     result["simulated_time_s"] = t
     result["real_time_factor"] = t / wall if wall > 0 else None

@@ -424,18 +424,26 @@ def MakeHardwareInterface(scenario, meshcat=None, lcm=None,
     builder.ExportOutput(enc.GetOutputPort("brake_commanded"), "hw.brake_commanded")
 
     if meshcat is not None:
-        vis = builder.AddNamedSystem("measured_hand_visualizer",
-                                     MeasuredHandVisualizer(scenario, meshcat))
-        for name in ("joint_position_measured", "motor_position_measured", "tof_range_measured"):
-            builder.Connect(dec.GetOutputPort(name), vis.GetInputPort(name))
-        from drake_hand.station.visualization import draw_goal, top_down_camera
-
-        draw_goal(meshcat, scenario)
-        top_down_camera(meshcat)
+        add_measured_hand_visualization(builder, dec, scenario, meshcat)
 
     diagram = builder.Build()
     diagram.set_name(STATION_NAME)
     return diagram
+
+
+def add_measured_hand_visualization(builder, source, scenario, meshcat):
+    """Draws the hand at the measured joints with its measured beams, the goal and the
+    top-down camera; `source` has outputs joint_position_measured, motor_position_measured
+    and tof_range_measured (the status decoder, or a log playback)."""
+    from drake_hand.station.visualization import draw_goal, top_down_camera
+
+    vis = builder.AddNamedSystem("measured_hand_visualizer",
+                                 MeasuredHandVisualizer(scenario, meshcat))
+    for name in ("joint_position_measured", "motor_position_measured", "tof_range_measured"):
+        builder.Connect(source.GetOutputPort(name), vis.GetInputPort(name))
+    draw_goal(meshcat, scenario)
+    top_down_camera(meshcat)
+    return vis
 
 
 # ----------------------------------------------------------------------------- status checks

@@ -132,15 +132,9 @@ def replay_log(scenario, path, meshcat=None, sensing: str | None = None,
               est.GetInputPort("joint_position_measured"))
     b.Connect(play.GetOutputPort("tof_range_measured"), est.GetInputPort("tof_range_measured"))
     if meshcat is not None:
-        from drake_hand.hardware.interface import MeasuredHandVisualizer
-        from drake_hand.station.visualization import draw_goal, top_down_camera
+        from drake_hand.hardware.interface import add_measured_hand_visualization
 
-        vis = b.AddNamedSystem("measured_hand_visualizer",
-                               MeasuredHandVisualizer(scenario, meshcat))
-        for name in ("joint_position_measured", "motor_position_measured", "tof_range_measured"):
-            b.Connect(play.GetOutputPort(name), vis.GetInputPort(name))
-        draw_goal(meshcat, scenario)
-        top_down_camera(meshcat)
+        add_measured_hand_visualization(b, play, scenario, meshcat)
     diagram = b.Build()
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()

@@ -125,16 +125,6 @@ def cast_beams(o, d, targets, R, p, exclude_group, cone_half_angle: float = 0.0,
 
 def object_target(shape) -> BeamTarget:
     """The BeamTarget of a scenario object shape (for casting at hypothesised poses)."""
-    from pydrake.geometry import Box as DBox, Capsule as DCapsule, Cylinder as DCyl, Sphere as DSph
+    from drake_hand.models import object_geometry
 
-    from drake_hand.scenario import Box, Capsule, Cylinder, Sphere
-
-    if isinstance(shape, Cylinder):
-        return shape_to_target(DCyl(shape.radius, shape.height), group=-1)
-    if isinstance(shape, Box):
-        return shape_to_target(DBox(*shape.size), group=-1)
-    if isinstance(shape, Sphere):
-        return shape_to_target(DSph(shape.radius), group=-1)
-    if isinstance(shape, Capsule):
-        return shape_to_target(DCapsule(shape.radius, shape.length), group=-1)
-    raise TypeError(f"unknown object shape {shape!r}")
+    return shape_to_target(object_geometry(shape), group=-1)

@@ -80,9 +80,7 @@ class ObjectPoseOutput(LeafSystem):
 
     def __init__(self, plant, handles):
         super().__init__()
-        self._plant = plant
         self._body = handles.object_body
-        self._context = None
         self.DeclareVectorInputPort("state", plant.num_multibody_states())
         self.DeclareVectorOutputPort("pose_xytheta", 3, self._calc)
         q_start = self._body.floating_positions_start()

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.geometry import (
-    Cylinder,
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
@@ -19,12 +18,11 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.systems.framework import LeafSystem
 
-from drake_hand.models import object_half_height
+from drake_hand.models import object_geometry, object_half_height
 from drake_hand.scenario import Scenario
 
 GOAL_RGBA = Rgba(0.9, 0.1, 0.1, 0.45)
 BEAM_RGBA = Rgba(1.0, 0.0, 0.0, 1.0)
-TRUE_OBJECT_RGBA = (0.1, 0.75, 0.2, 1.0)
 ESTIMATE_RGBA = Rgba(0.15, 0.35, 0.95, 0.6)
 PARTICLE_RGBA = Rgba(1.0, 0.55, 0.0, 1.0)
 
@@ -44,26 +42,9 @@ def top_down_camera(meshcat: Meshcat, center_xy=(0.0, 0.06), half_height: float 
                             ymin=cy - half_height, ymax=cy + half_height)
 
 
-def object_shape_geometry(shape):
-    """A pydrake Shape for the scenario's object shape (for drawing goal / estimate markers)."""
-    from pydrake.geometry import Box as DBox, Capsule as DCapsule, Sphere as DSphere
-
-    from drake_hand.scenario import Box, Capsule, Cylinder as SCylinder, Sphere
-
-    if isinstance(shape, SCylinder):
-        return Cylinder(shape.radius, shape.height)
-    if isinstance(shape, Box):
-        return DBox(*shape.size)
-    if isinstance(shape, Sphere):
-        return DSphere(shape.radius)
-    if isinstance(shape, Capsule):
-        return DCapsule(shape.radius, shape.length)
-    raise TypeError(f"unknown object shape {shape!r}")
-
-
 def draw_goal(meshcat: Meshcat, scenario: Scenario, path: str = "/drake/goal") -> None:
     shape = scenario.object.shape
-    meshcat.SetObject(path, object_shape_geometry(shape), GOAL_RGBA)
+    meshcat.SetObject(path, object_geometry(shape), GOAL_RGBA)
     gx, gy = scenario.object.goal_xy
     meshcat.SetTransform(path, RigidTransform([gx, gy, object_half_height(shape)]))
 
