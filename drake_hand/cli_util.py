@@ -41,13 +41,11 @@ def machine_info() -> dict:
                 break
     except OSError:
         pass
-    import pydrake
-
     return {
         "cpu": cpu,
         "cores": os.cpu_count(),
         "python": platform.python_version(),
-        "drake": getattr(pydrake, "__version__", "unknown"),
+        "drake": _drake_version(),
         "platform": platform.platform(),
     }
 
@@ -59,3 +57,12 @@ def write_json(path: Path | None, data: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=2, default=float))
     typer.echo(f"wrote {path}")
+
+
+def _drake_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("drake")
+    except PackageNotFoundError:
+        return "unknown"

@@ -176,6 +176,7 @@ class ControllerConfig:
     switch_threshold: float = 0.25
     # rad of the motor shaft per horizon step (0.3 threw the object 30-50 mm per 0.2 s: a
     # 0.3 rad spool step flexes a free joint by ~20 deg; see drake_hand/control/mppi.py).
+    # Samples are also rate-limited to servo.profile_velocity * horizon_step per step.
     motor_noise_std: float = 0.02
     # Perturb each sequence by a random walk (smooth ramps) instead of independent steps.
     random_walk_noise: bool = True
@@ -187,9 +188,9 @@ class ControllerConfig:
     rollout_object_base: str = "free"
     rollout_planar_damping: list[float] = dc.field(default_factory=lambda: [40.0, 40.0, 0.05])
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
-    # rollout_time_step; horizon * horizon_step is the lookahead. The paper's 5 Hz period (0.2)
-    # does not fit 297 x 10 rollouts in real time on 2 cores; the controller executes the
-    # plan's first 1 / (rate_hz * horizon_step) steps over each control period.
+    # rollout_time_step; horizon * horizon_step is the lookahead (0.8 s). The paper's 5 Hz
+    # period as the step (a 2 s lookahead) does not fit 297 x 10 rollouts on 2 cores; the
+    # controller executes the plan's first 1 / (rate_hz * horizon_step) steps each period.
     horizon_step: float = 0.08
     workers: int = 2
     seed: int = 2

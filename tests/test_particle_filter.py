@@ -167,16 +167,30 @@ def test_weights_vanish_reinitializes(grasp, caplog):
     s, data, q = grasp
     est = ParticleFilterEstimator(load_scenario())
     st = est.initial_state()
-    # Every particle inside the left pad: all are rejected as penetrating.
-    o, d, t_hand, R, pos = est.hand_beams(q)
-    pad = (est._plant.EvalBodyPoseInWorld(est._pctx, est._tip_bodies[0]) @ est._pad_in_tip[0])[:2]
-    bad = dataclass_replace(st, particles=np.tile(pad, (est.N, 1)))
+    # Every hypothesis already has zero weight: the update must start over, not crash.
+    bad = dataclass_replace(st, log_w=np.full(est.N, -np.inf))
     with caplog.at_level(logging.WARNING, logger="drake_hand.estimation.particle_filter"):
         out = est.sensor_update(bad, q, data.readings(q, TRUTH, np.random.default_rng(0)),
                                 np.random.default_rng(0))
     assert out.reinits == 1
     assert "re-initialising" in caplog.text
     np.testing.assert_allclose(out.particles.mean(axis=0), bad.mean[:2], atol=1.5e-3)
+    assert np.all(np.isfinite(out.log_w))
+
+
+def test_all_particles_penetrating_keeps_sensor_weights(grasp):
+    s, data, q = grasp
+    est = ParticleFilterEstimator(load_scenario())
+    st = est.initial_state()
+    # Every particle inside the left pad: rejecting them all would discard the whole set.
+    est.hand_beams(q)
+    pad = (est._plant.EvalBodyPoseInWorld(est._pctx, est._tip_bodies[0]) @ est._pad_in_tip[0])[:2]
+    rng = np.random.default_rng(3)
+    bad = dataclass_replace(st, particles=pad + rng.normal(0, 1e-3, (est.N, 2)))
+    out = est.sensor_update(bad, q, data.readings(q, TRUTH, np.random.default_rng(0)),
+                            np.random.default_rng(0))
+    assert out.reinits == 0
+    assert out.penetrating == est.N
     assert np.all(np.isfinite(out.log_w))
 
 

@@ -228,13 +228,17 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
     def mppi(
         json_out: Optional[Path] = typer.Option(None, "--json", help="Write results here."),
         repeats: int = typer.Option(5, help="Timed decisions."),
-        workers: Optional[int] = typer.Option(None, help="Rollout processes (default: scenario)."),
+        workers: Optional[int] = typer.Option(None, help="Rollout threads (default: scenario)."),
         scenario: Optional[Path] = typer.Option(None, help="Scenario YAML."),
+        rollout_time_step: Optional[float] = typer.Option(
+            None, help="Rollout plant time step (s; default: the scenario's)."),
     ):
         """Time one hybrid-MPPI decision (297 x 10) from a mid-task grasp; rollout fidelity."""
         from drake_hand.cli_util import load_scenario_or_exit, write_json
 
         s = load_scenario_or_exit(scenario)
+        if rollout_time_step is not None:
+            s.controller.rollout_time_step = rollout_time_step
         r = bench_mppi(s, repeats=repeats, workers=workers)
         typer.echo(f"decision median {r['decision_ms_median']:.0f} ms, p95 "
                    f"{r['decision_ms_p95']:.0f} ms ({r['samples']} x {r['horizon']}, "

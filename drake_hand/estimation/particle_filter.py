@@ -320,7 +320,11 @@ class ParticleFilterEstimator(LeafSystem):
         if cfg.reject_penetrating:
             pen = self.penetrating(particles, R, pos)
             n_pen = int(np.count_nonzero(pen))
-            new_log_w[pen] = -np.inf
+            # When every hypothesis overlaps a finger, the particles lag the fingers (the motion
+            # model under-predicted a push): keep the sensor weights for this step instead of
+            # discarding the whole set, which would re-initialise around the same wrong mean.
+            if n_pen < len(pen):
+                new_log_w[pen] = -np.inf
         counters = dict(rejected=s.rejected + n_rej, penetrating=n_pen, q_prev=q6.copy())
         m = np.max(new_log_w)
         if not np.isfinite(m):

@@ -116,7 +116,11 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     series = TrialSeries()
     first_contact = None
     success_time = None
-    horizon = max_time if max_time is not None else task.approach_duration + task.timeout_after_contact
+    # The progress bar's length; the trial itself ends on success, on the timeout after first
+    # contact, on `max_time`, or when no contact is made within 3 approach durations.
+    horizon = (max_time if max_time is not None
+               else task.approach_duration + task.timeout_after_contact)
+    limit = max_time if max_time is not None else np.inf
 
     bar = _progress_bar(horizon, progress)
     wall0 = time.perf_counter()
@@ -144,7 +148,7 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
             break
         if first_contact is not None and t - first_contact >= task.timeout_after_contact:
             break
-        if t >= horizon or (first_contact is None and t > 3 * task.approach_duration):
+        if t >= limit or (first_contact is None and t > 3 * task.approach_duration):
             break
         t = round(t + SAMPLE_PERIOD, 9)
         sim.advance_to(t)
