@@ -89,10 +89,12 @@ def e2e(scenario, tmp_path):
 def test_command_round_trip_through_emulated_physics(e2e):
     assert e2e.run(2.0, until=lambda: e2e.out("hand.status_stale")[0] == 0)
     brakes = [0, 1, 1, 1, 1, 1]  # release left_j0 only
-    e2e.command([1.0, 0.0], brakes)
-    ok = e2e.run(6.0, until=lambda: (
-        abs(e2e.out("hand.motor_position_measured")[0] - 1.0) < 0.05
-        and e2e.out("hand.joint_position_measured")[0] > 1.15
+    # 0.5 rad flexes left_j0 by 0.62 rad, short of the cylinder at its initial pose; it takes
+    # 1 s at the servos' 0.5 rad/s profile velocity, the rest of the budget is margin for load.
+    e2e.command([0.5, 0.0], brakes)
+    ok = e2e.run(15.0, until=lambda: (
+        abs(e2e.out("hand.motor_position_measured")[0] - 0.5) < 0.03
+        and e2e.out("hand.joint_position_measured")[0] > 0.58
         and list(e2e.out("hw.brake_state")) == brakes))
     e2e.run(0.5)  # settle
     q = e2e.out("hand.joint_position_measured")
