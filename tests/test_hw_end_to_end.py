@@ -10,27 +10,17 @@ from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hand.hardware.config import HardwareConfig
 from drake_hand.hardware.driver import HandDriver
-from drake_hand.hardware.emulated_hand import EmulatedHand
-from drake_hand.hardware.interface import DrakeLcmAdapter, MakeHardwareInterface, status_state
+from drake_hand.hardware.interface import MakeHardwareInterface, status_state
 from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
-from drake_hand.hardware.sim_physics import SimulatedHandPhysics
+from drake_hand.hardware.sim_physics import EmulatedRig
 
 
 class EndToEnd:
     def __init__(self, scenario, tmp_path, estimator=None):
-        self.hand = EmulatedHand(tmp_path / "dev")
-        self.cfg = HardwareConfig(dynamixel_port=self.hand.dynamixel_port,
-                                  board_port=self.hand.board_port, servo_timeout_ms=50.0,
-                                  lcm_url="memq://", status_max_age=0.2)
-        self.physics = SimulatedHandPhysics(scenario, self.cfg).attach(self.hand)
-        self.hand.start()
-        self.physics.start()
-        self.lcm = DrakeLcm("memq://")
-        self.bus = DrakeLcmAdapter(self.lcm)
-        self.driver = HandDriver(self.cfg, self.bus)
-        self.driver.start()
+        self.rig = EmulatedRig(scenario, tmp_path / "dev")
+        self.hand, self.cfg, self.physics = self.rig.hand, self.rig.cfg, self.rig.physics
+        self.lcm, self.bus, self.driver = self.rig.lcm, self.rig.bus, self.rig.driver
         self.statuses, self.commands = [], []
         self.bus.subscribe(self.cfg.status_channel, lambda ch, d: self.statuses.append(d))
         self.bus.subscribe(self.cfg.command_channel,
@@ -53,9 +43,7 @@ class EndToEnd:
         self.driver_running = True
 
     def close(self):
-        self.driver.shutdown()
-        self.physics.stop()
-        self.hand.stop()
+        self.rig.close()
 
     def command(self, motor, brakes):
         self.station.GetInputPort("hand.motor_position_command").FixValue(self.ctx, motor)

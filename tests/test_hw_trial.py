@@ -12,12 +12,9 @@ import numpy as np
 import pytest
 from pydrake.lcm import DrakeLcm
 
-from drake_hand.hardware.config import HardwareConfig
 from drake_hand.hardware.driver import HandDriver
-from drake_hand.hardware.emulated_hand import EmulatedHand
-from drake_hand.hardware.interface import DrakeLcmAdapter
 from drake_hand.hardware.servo_emulator import counts_to_rad
-from drake_hand.hardware.sim_physics import SimulatedHandPhysics
+from drake_hand.hardware.sim_physics import EmulatedRig
 from drake_hand.station.brakes import StationSimulator
 
 
@@ -25,16 +22,9 @@ class HardwareTrial:
     def __init__(self, scenario, tmp_path, build: bool = True):
         from drake_hand.experiments.trial import build_trial_diagram
 
-        self.hand = EmulatedHand(tmp_path / "dev")
-        self.cfg = HardwareConfig(dynamixel_port=self.hand.dynamixel_port,
-                                  board_port=self.hand.board_port, servo_timeout_ms=50.0,
-                                  lcm_url="memq://", status_max_age=0.2)
-        self.physics = SimulatedHandPhysics(scenario, self.cfg).attach(self.hand)
-        self.hand.start()
-        self.physics.start()
-        self.lcm = DrakeLcm("memq://")
-        self.driver = HandDriver(self.cfg, DrakeLcmAdapter(self.lcm))
-        self.driver.start()
+        self.rig = EmulatedRig(scenario, tmp_path / "dev")
+        self.hand, self.cfg, self.physics = self.rig.hand, self.rig.cfg, self.rig.physics
+        self.lcm, self.driver = self.rig.lcm, self.rig.driver
         if not build:
             return
         self.parts = build_trial_diagram(scenario, hardware=True, lcm=self.lcm)
@@ -45,9 +35,7 @@ class HardwareTrial:
         self.log = []  # (t, estimate, motor command, servo goals, stale, ranges)
 
     def close(self):
-        self.driver.shutdown()
-        self.physics.stop()
-        self.hand.stop()
+        self.rig.close()
 
     def out(self, name):
         return np.array(self.parts.diagram.GetOutputPort(name).Eval(self.sim.context))

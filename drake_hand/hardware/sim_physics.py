@@ -222,3 +222,37 @@ class SimulatedHandPhysics:
         with self._lock:
             return self._object.copy()
 
+
+
+class EmulatedRig:
+    """The whole hardware path with no hand: emulated servos and board on pseudo-terminals,
+    moved by the simulated station's physics, and the real `HandDriver` on one DrakeLcm.
+
+    `lcm_url="memq://"` keeps everything in this process (tests); `close()` stops it all.
+    """
+
+    def __init__(self, scenario, link_dir, lcm_url: str = "memq://", **config_overrides):
+        from pydrake.lcm import DrakeLcm
+
+        from drake_hand.hardware.config import HardwareConfig
+        from drake_hand.hardware.driver import HandDriver
+        from drake_hand.hardware.emulated_hand import EmulatedHand
+        from drake_hand.hardware.interface import DrakeLcmAdapter
+
+        self.hand = EmulatedHand(link_dir)
+        settings = dict(servo_timeout_ms=50.0, status_max_age=0.2)
+        settings.update(config_overrides)
+        self.cfg = HardwareConfig(dynamixel_port=self.hand.dynamixel_port,
+                                  board_port=self.hand.board_port, lcm_url=lcm_url, **settings)
+        self.physics = SimulatedHandPhysics(scenario, self.cfg).attach(self.hand)
+        self.hand.start()
+        self.physics.start()
+        self.lcm = DrakeLcm(lcm_url)
+        self.bus = DrakeLcmAdapter(self.lcm)
+        self.driver = HandDriver(self.cfg, self.bus)
+        self.driver.start()
+
+    def close(self) -> None:
+        self.driver.shutdown()
+        self.physics.stop()
+        self.hand.stop()
