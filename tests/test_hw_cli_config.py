@@ -57,5 +57,5 @@ def test_cli_check_finds_emulated_devices(tmp_path):
         hand.board.close_port()
         r = CliRunner().invoke(app, ["driver", "--dynamixel-port", hand.dynamixel_port,
                                      "--board-port", hand.board_port, "--check"])
-        assert r.exit_code == 1
+        assert r.exit_code == 1, r.output
         assert "servo 2 did not answer" in r.output and "board did not answer" in r.output

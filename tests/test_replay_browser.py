@@ -21,12 +21,21 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
 WIDTH, HEIGHT = 1024, 768
 
 
-def screenshot(html: Path, png: Path, budget_ms: int = 8000) -> np.ndarray:
-    with tempfile.TemporaryDirectory() as profile:
-        subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}",
-                        f"--virtual-time-budget={budget_ms}", f"--window-size={WIDTH},{HEIGHT}",
-                        f"--screenshot={png}", html.resolve().as_uri()],
-                       check=True, capture_output=True, timeout=120)
+def screenshot(html: Path, png: Path, budget_ms: int = 8000, attempts: int = 3) -> np.ndarray:
+    """Headless Chromium's screenshot of `html`; a run that hangs (seen now and then with
+    software WebGL) is killed and retried with a fresh profile."""
+    for attempt in range(attempts):
+        with tempfile.TemporaryDirectory() as profile:
+            try:
+                subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}",
+                                f"--virtual-time-budget={budget_ms}",
+                                f"--window-size={WIDTH},{HEIGHT}", f"--screenshot={png}",
+                                html.resolve().as_uri()],
+                               check=True, capture_output=True, timeout=60)
+                break
+            except subprocess.TimeoutExpired:
+                if attempt == attempts - 1:
+                    raise
     import matplotlib.image as mpimg
 
     return mpimg.imread(str(png))[..., :3]

@@ -23,6 +23,7 @@ class PtyPort:
     def __init__(self, link_path: str | os.PathLike | None = None):
         self._link = Path(link_path) if link_path is not None else None
         self._lock = threading.Lock()
+        self._tombstones: list[int] = []  # closed descriptors kept reserved (see close())
         self._master = -1
         self._slave = -1
         self._open()
@@ -88,17 +89,32 @@ class PtyPort:
             return True
 
     def close(self) -> None:
-        """Close both sides; the client sees the device vanish (the link is removed)."""
+        """Close both sides; the client sees the device vanish (the link is removed).
+
+        The emulator's I/O thread may be inside `read()` on the old descriptor, so the numbers
+        are not released: each is re-pointed at /dev/null (which closes the pty) and kept until
+        this object goes away. Releasing them let the next open() in the process (seen: a
+        config file) reuse the number, and the racing read consumed that file's bytes.
+        """
         with self._lock:
-            for fd in (self._master, self._slave):
-                if fd >= 0:
-                    try:
-                        os.close(fd)
-                    except OSError:
-                        pass
+            devnull = os.open(os.devnull, os.O_RDWR)
+            try:
+                for fd in (self._master, self._slave):
+                    if fd >= 0:
+                        os.dup2(devnull, fd)
+                        self._tombstones.append(fd)
+            finally:
+                os.close(devnull)
             self._master = self._slave = -1
             if self._link is not None:
                 self._link.unlink(missing_ok=True)
+
+    def __del__(self):
+        for fd in getattr(self, "_tombstones", ()):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
 
     def reopen(self) -> None:
         """Close (if open) and create a fresh pty; the link, if any, points to the new slave."""
