@@ -54,17 +54,10 @@ class EndToEnd:
 
     def run(self, seconds, until=None):
         """Driver step + interface AdvanceTo(wall time) at ~30 Hz; True once ``until()``."""
-        t_end = time.monotonic() + seconds
-        while time.monotonic() < t_end:
-            t = time.monotonic()
-            if self.driver_running:
-                self.driver.step()
-            self.sim.AdvanceTo(max(self.root.get_time(), time.monotonic() - self.t0))
-            assert self.physics.error is None, self.physics.error
-            if until is not None and until():
-                return True
-            time.sleep(max(0.0, 1 / 30 - (time.monotonic() - t)))
-        return False
+        return self.rig.run_paced(
+            seconds, lambda: self.sim.AdvanceTo(max(self.root.get_time(),
+                                                    time.monotonic() - self.t0)),
+            until, step_driver=self.driver_running)
 
 
 @pytest.fixture

@@ -45,23 +45,15 @@ class HardwareTrial:
                          for i in self.cfg.servo_ids])
 
     def run(self, seconds, until=None):
-        t_end = time.monotonic() + seconds
-        while time.monotonic() < t_end:
-            t = time.monotonic()
-            if self.driver_running:
-                self.driver.step()
-            self.sim.advance_to(max(self.sim.context.get_time(), time.monotonic() - self.t0))
-            assert self.physics.error is None, self.physics.error
-            self.log.append((self.sim.context.get_time(),
-                             self.out("estimator.object_pose_estimated"),
-                             self.out("controller.motor_position_command"),
-                             self.servo_goals(), self.out("hand.status_stale")[0],
-                             self.out("hand.tof_range_measured")))
-            if until is not None and until():
-                return True
-            time.sleep(max(0.0, 1 / 30 - (time.monotonic() - t)))
-        return False
+        return self.rig.run_paced(seconds, self._advance, until, step_driver=self.driver_running)
 
+    def _advance(self):
+        self.sim.advance_to(max(self.sim.context.get_time(), time.monotonic() - self.t0))
+        self.log.append((self.sim.context.get_time(),
+                         self.out("estimator.object_pose_estimated"),
+                         self.out("controller.motor_position_command"),
+                         self.servo_goals(), self.out("hand.status_stale")[0],
+                         self.out("hand.tof_range_measured")))
 
 @pytest.fixture
 def hw_trial(scenario, tmp_path):

@@ -252,6 +252,23 @@ class EmulatedRig:
         self.driver = HandDriver(self.cfg, self.bus)
         self.driver.start()
 
+    def run_paced(self, seconds: float, advance, until=None, step_driver: bool = True,
+                  rate_hz: float = 30.0) -> bool:
+        """For `seconds` of wall time at about `rate_hz`: step the driver (in this thread, as
+        LCM handlers need), call `advance()` (e.g. the Diagram to the wall clock), stop early
+        and return True once `until()` holds; re-raises a failure of the physics thread."""
+        t_end = time.monotonic() + seconds
+        while time.monotonic() < t_end:
+            t = time.monotonic()
+            if step_driver:
+                self.driver.step()
+            advance()
+            assert self.physics.error is None, self.physics.error
+            if until is not None and until():
+                return True
+            time.sleep(max(0.0, 1 / rate_hz - (time.monotonic() - t)))
+        return False
+
     def close(self) -> None:
         self.driver.shutdown()
         self.physics.stop()
