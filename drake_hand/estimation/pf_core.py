@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import ndtr
 
+from drake_hand.sensing.vl6180x import tactile_truncate  # noqa: F401  (one implementation)
+
 __all__ = [
     "beam_log_likelihood",
     "effective_sample_size",
@@ -74,14 +76,6 @@ def beam_log_likelihood(
     mass = ndtr((z_max - z_exp) * inv_s) - ndtr(-z_exp * inv_s)
     log_eta = -np.log(w1 * mass + w2)
     return np.sum(log_mix + log_eta, axis=-1)
-
-
-def tactile_truncate(z, d_tact_max: float = 18.0):
-    """Tactile mode (paper Sec. IV-A): ranges above d_tact_max [mm] become d_tact_max.
-
-    Apply to both measured and expected readings. NaN stays NaN (still invalid).
-    """
-    return np.minimum(np.asarray(z, dtype=float), d_tact_max)
 
 
 def validate_readings(z, z_max: float = 255.0):

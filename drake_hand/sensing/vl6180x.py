@@ -22,9 +22,11 @@ STATUS_NO_TARGET = 7
 STATUS_UNDERFLOW = 14
 
 
-def tactile_truncate(z: np.ndarray, d_tact_max_mm: float) -> np.ndarray:
-    """The paper's tactile baseline: readings above d_tact_max are reported as d_tact_max."""
-    return np.minimum(z, d_tact_max_mm)
+def tactile_truncate(z, d_tact_max_mm: float = 18.0) -> np.ndarray:
+    """The paper's tactile baseline (Sec. IV-A): readings above d_tact_max (mm) are reported as
+    d_tact_max. The estimator applies it to measured and expected readings alike; NaN stays NaN.
+    """
+    return np.minimum(np.asarray(z, dtype=float), d_tact_max_mm)
 
 
 def readings_from_distances(d_mm: np.ndarray, rng: np.random.Generator, *, noise_std_mm: float,
