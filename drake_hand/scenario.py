@@ -192,6 +192,11 @@ class ControllerConfig:
     # period as the step (a 2 s lookahead) does not fit 297 x 10 rollouts on 2 cores; the
     # controller executes the plan's first 1 / (rate_hz * horizon_step) steps each period.
     horizon_step: float = 0.08
+    # Nominal motor sequences are kept within slack_margin (rad of the motor) below the angle at
+    # which the tendon is taut at the measured joints: a released finger is held by friction
+    # on the object, not by its spring, and slack must be wound back before it pushes again.
+    # Larger values let MPPI extend a fingertip by its spring (docs/hand_design.md).
+    slack_margin: float = 0.05
     workers: int = 2
     seed: int = 2
 
@@ -342,6 +347,7 @@ def validate(s: Scenario) -> None:
     _positive("controller.rollout_time_step", c.rollout_time_step)
     _one_of("controller.rollout_object_base", c.rollout_object_base, ("free", "planar"))
     _positive("controller.horizon_step", c.horizon_step)
+    _positive("controller.slack_margin", c.slack_margin)
     if c.workers < 1:
         raise ScenarioError(f"controller.workers must be >= 1, got {c.workers}")
     if not 0 <= c.switch_threshold < 1:

@@ -26,3 +26,33 @@ def test_both_pads_can_pinch_the_cylinder_along_the_path(x):
         assert n @ v / np.linalg.norm(v) > np.cos(np.deg2rad(30))
     # Contacts on opposite sides: a pinch, not both pads on one side.
     assert centers[0][0] < x < centers[1][0]
+
+
+def test_hand_sdf_is_the_generators_output(tmp_path):
+    """models/hand.sdf is written by models/generate_hand_sdf.py (its constants are the hand's
+    dimensions): editing one without the other fails here."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    models = Path(__file__).resolve().parents[1] / "models"
+    out = tmp_path / "hand.sdf"
+    subprocess.run([sys.executable, str(models / "generate_hand_sdf.py"), str(out)], check=True)
+    assert out.read_text() == (models / "hand.sdf").read_text()
+
+
+def test_start_grasp_reach_matches_the_stall_analysis():
+    """The analysis in docs/hand_design.md: with the start grasp's distal joints braked, the
+    near pad cannot touch the cylinder beyond x = +14 mm (the goal is +45 mm). Checked with the
+    model's own kinematics: sweeping j0 of the left finger at the preset grasp's curls."""
+    s = load_scenario()
+    kin = FingertipKinematics.make(s)
+    q = preset_grasp(s, kin=kin)
+    R = s.object.shape.radius + PAD_RADIUS
+    phi = np.deg2rad(np.linspace(-90, 90, 361))
+    best = -np.inf
+    for j0 in np.deg2rad(np.linspace(0, 90, 181)):
+        c = kin.pad_centers(np.r_[j0, q[1:]])[0]
+        ox, oy = c[0] + R * np.cos(phi), c[1] + R * np.sin(phi)
+        best = max(best, np.max(np.where(oy >= s.object.shape.radius, ox, -np.inf)))
+    assert 0.010 < best < 0.018
