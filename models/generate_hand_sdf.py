@@ -5,8 +5,10 @@ the committed file is this script's output)."""
 import sys
 from pathlib import Path
 import numpy as np
-b=0.16; L0=0.07; L1=0.04; Ltip=0.035; zf=0.07
-r_arc=0.015; r_pad=0.030; tilt=60.0; spacing=25.0
+# m: finger base at x = -/+b; proximal and middle links; distal joint to module-arc centre;
+# the hand's plane (z). Module arc and contact surface radii; arc tilt and module spacing (deg).
+b = 0.16; L0 = 0.07; L1 = 0.04; Ltip = 0.035; zf = 0.07
+r_arc = 0.015; r_pad = 0.030; tilt = 60.0; spacing = 25.0
 phis=[tilt+spacing*(k-1.5) for k in range(4)]
 def fmt(*v): return " ".join(f"{x:.6g}" for x in v)
 out=[]
@@ -66,8 +68,6 @@ A('''<?xml version="1.0"?>
     </link>
     <joint name="hand_weld" type="fixed"><parent>world</parent><child>hand_base</child></joint>
 ''')
-def inertia(m, ixx, iyy, izz):
-    return f'<inertial><pose>{fmt(*ixx[1])} 0 0 0</pose><mass>{m}</mass><inertia><ixx>{ixx[0]:.3e}</ixx><iyy>{iyy:.3e}</iyy><izz>{izz:.3e}</izz><ixy>0</ixy><ixz>0</ixz><iyz>0</iyz></inertia></inertial>'
 for side, s in (("left",-1),("right",1)):
     x0 = s*b
     axis = "0 0 -1" if side=="left" else "0 0 1"

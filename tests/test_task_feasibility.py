@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from drake_hand.control.grasp import PAD_RADIUS, FingertipKinematics, preset_grasp
+from drake_hand.control.rollout import PlanarHandKinematics
 from drake_hand.scenario import load_scenario
 
 
@@ -49,10 +50,11 @@ def test_start_grasp_reach_matches_the_stall_analysis():
     kin = FingertipKinematics.make(s)
     q = preset_grasp(s, kin=kin)
     R = s.object.shape.radius + PAD_RADIUS
+    sweep = np.tile(q, (181, 1))
+    sweep[:, 0] = np.deg2rad(np.linspace(0, 90, 181))
+    c = PlanarHandKinematics(s).pad_centers(sweep)[:, 0]  # (181, 2) left pad
     phi = np.deg2rad(np.linspace(-90, 90, 361))
-    best = -np.inf
-    for j0 in np.deg2rad(np.linspace(0, 90, 181)):
-        c = kin.pad_centers(np.r_[j0, q[1:]])[0]
-        ox, oy = c[0] + R * np.cos(phi), c[1] + R * np.sin(phi)
-        best = max(best, np.max(np.where(oy >= s.object.shape.radius, ox, -np.inf)))
+    ox = c[:, None, 0] + R * np.cos(phi)[None]
+    oy = c[:, None, 1] + R * np.sin(phi)[None]
+    best = np.max(np.where(oy >= s.object.shape.radius, ox, -np.inf))
     assert 0.010 < best < 0.018

@@ -80,7 +80,7 @@ class HybridMPPIController(LeafSystem):
                  workers: int | None = None, skip_approach: bool = False,
                  stage_settle: float = 0.4,
                  close_rate: float = 0.25, close_timeout: float = 3.0,
-                 contact_tolerance: float = 0.001, slack_margin: float | None = None):
+                 contact_tolerance: float = 0.001):
         super().__init__()
         self._scenario = scenario
         c = scenario.controller
@@ -104,7 +104,7 @@ class HybridMPPIController(LeafSystem):
         self._skip_approach = skip_approach
         servo = scenario.servo
         self._windup = 1.0 * servo.current_limit * servo.torque_constant / servo.kp  # rad
-        self._slack_margin = c.slack_margin if slack_margin is None else slack_margin  # rad
+        self._slack_margin = c.slack_margin  # rad of the motor
 
         self._q_in = self.DeclareVectorInputPort("joint_position_measured", 6)
         self._m_in = self.DeclareVectorInputPort("motor_position_measured", 2)
