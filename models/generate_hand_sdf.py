@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 # m: finger base at x = -/+b; proximal and middle links; distal joint to module-arc centre;
 # the hand's plane (z). Module arc and contact surface radii; arc tilt and module spacing (deg).
-b = 0.16; L0 = 0.07; L1 = 0.04; Ltip = 0.035; zf = 0.07
+b = 0.16; L0 = 0.09; L1 = 0.05; Ltip = 0.035; zf = 0.07
 r_arc = 0.015; r_pad = 0.030; tilt = 60.0; spacing = 25.0
 phis=[tilt+spacing*(k-1.5) for k in range(4)]
 def fmt(*v): return " ".join(f"{x:.6g}" for x in v)
 out=[]
 A=out.append
-A('''<?xml version="1.0"?>
+A(f'''<?xml version="1.0"?>
 <!--
   The two-fingered, tendon-driven hand of Lancaster et al. (IROS 2022), for Drake.
 
@@ -27,8 +27,8 @@ A('''<?xml version="1.0"?>
   40 mm can be pinched by both fingertips, with contact normals within 45 degrees of the
   x axis, anywhere from (-45, 45) mm to (+45, 45) mm; checked by sampling joint configurations
   within the limits, see docs/hand_design.md):
-    finger bases at x = -/+160 mm, y = 0, in the plane z = 70 mm (mid-height of the cylinder);
-    proximal link 70 mm, middle link 40 mm, distal joint to fingertip-arc centre 35 mm;
+    finger bases at x = -/+{b*1e3:.0f} mm, y = 0, in the plane z = {zf*1e3:.0f} mm (mid-height of the cylinder);
+    proximal link {L0*1e3:.0f} mm, middle link {L1*1e3:.0f} mm, distal joint to fingertip-arc centre {Ltip*1e3:.0f} mm;
     the module arc is centred on a direction tilted 60 degrees from the palmar normal toward the
     distal direction, so the modules point at 22.5, 47.5, 72.5, 97.5 degrees from the palmar
     normal (k = 0 most palmar);

@@ -23,21 +23,22 @@ def test_ports(scenario):
 
 
 def test_approach_ends_in_contact_at_initial_pose(scenario):
+    """The approach switches to MPPI between 2 and 7 s, with the cylinder (seen just before the
+    switch, i.e. before MPPI's first action) within 6 mm of its initial pose."""
     cl = ClosedLoop(scenario, workers=1)
     try:
-        switched = None
+        switched = obj_before = None
         while cl.sim.context.get_time() < 8.0:
+            obj_before = cl.out("sim.object_pose")[:2]
             cl.advance(0.2)
             d = cl.diagnostics()
             if d[DIAG_PHASE] == PHASE_MPPI:
                 switched = d
                 break
         assert switched is not None, "approach never switched to MPPI"
-        # At the switch (the controller's update at this instant), both pads touch the cylinder.
         t_contact = switched[DIAG_T_CONTACT]
         assert 2.0 < t_contact < 7.0
-        obj = cl.out("sim.object_pose")[:2]
-        assert np.linalg.norm(obj - np.asarray(scenario.object.initial_xy)) < 0.006
+        assert np.linalg.norm(obj_before - np.asarray(scenario.object.initial_xy)) < 0.006
     finally:
         cl.close()
 

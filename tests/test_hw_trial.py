@@ -78,7 +78,7 @@ def test_hardware_trial_diagram(hw_trial, scenario):
         cmd = rig.out("controller.motor_position_command")
         return np.abs(cmd).max() > 0.3 and np.abs(rig.servo_goals()).max() > 0.3
     assert rig.run(4.0, until=moving), rig.log[-1]
-    rig.run(1.5)  # the fingers flex: some beams see the other finger / the object
+    rig.run(2.5)  # the distal joints curl: some beams see the other finger / the object
     cmd = rig.out("controller.motor_position_command")
     # the driver sends the interface's command (motor_directions 1, zero offsets 0: servo rad =
     # motor rad); the controller ramps, so allow one status period of lag

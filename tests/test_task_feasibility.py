@@ -44,8 +44,9 @@ def test_hand_sdf_is_the_generators_output(tmp_path):
 
 def test_start_grasp_reach_matches_the_stall_analysis():
     """The analysis in docs/hand_design.md: with the start grasp's distal joints braked, the
-    near pad cannot touch the cylinder beyond x = +14 mm (the goal is +45 mm). Checked with the
-    model's own kinematics: sweeping j0 of the left finger at the preset grasp's curls."""
+    near pad cannot touch the cylinder beyond x = +28.5 mm (the goal is +45 mm), so the task
+    needs a mid-task brake change. Checked with the model's own kinematics: sweeping j0 of the
+    left finger at the preset grasp's curls."""
     s = load_scenario()
     kin = FingertipKinematics.make(s)
     q = preset_grasp(s, kin=kin)
@@ -57,4 +58,4 @@ def test_start_grasp_reach_matches_the_stall_analysis():
     ox = c[:, None, 0] + R * np.cos(phi)[None]
     oy = c[:, None, 1] + R * np.sin(phi)[None]
     best = np.max(np.where(oy >= s.object.shape.radius, ox, -np.inf))
-    assert 0.010 < best < 0.018
+    assert 0.024 < best < 0.033 < s.object.goal_xy[0]

@@ -57,7 +57,7 @@ def worst_push(B, L, c1, c2):
     return worst
 
 
-def start_grasp_reach(B=0.16, L=(0.07, 0.04, 0.035), c=(46.4, 58.6), y_min=0.04):
+def start_grasp_reach(B=0.16, L=(0.09, 0.05, 0.035), c=(58.8, 60.9), y_min=0.04):
     """Farthest object x that the pad of the start grasp's finger (distal joints braked at c)
     can still touch from the left, with the object no nearer the palm than y_min."""
     q = np.stack([J0, np.full_like(J0, np.deg2rad(c[0])), np.full_like(J0, np.deg2rad(c[1]))], -1)
@@ -69,8 +69,10 @@ def start_grasp_reach(B=0.16, L=(0.07, 0.04, 0.035), c=(46.4, 58.6), y_min=0.04)
 
 
 if __name__ == "__main__":
-    print(f"start grasp (B = 0.16 m, distal 46/59 deg): object x reachable up to "
-          f"{start_grasp_reach() * 1e3:.1f} mm (goal: +45 mm)")
+    for name, L, c in (("this hand, links 90/50 mm", (0.09, 0.05, 0.035), (58.8, 60.9)),
+                       ("the first design, links 70/40 mm", (0.07, 0.04, 0.035), (46.4, 58.6))):
+        print(f"start grasp of {name} (B = 0.16 m, distal {c[0]:.0f}/{c[1]:.0f} deg): object x "
+              f"reachable up to {start_grasp_reach(L=L, c=c) * 1e3:.1f} mm (goal: +45 mm)")
     rows = []
     for B in (0.08, 0.09, 0.10, 0.11, 0.12, 0.13, 0.14, 0.16):
         for L in ((0.07, 0.04, 0.035), (0.06, 0.04, 0.035), (0.05, 0.04, 0.035),
