@@ -62,7 +62,8 @@ def main():
                         estimator.GetInputPort("object_pose_true"))
 
     # 3. The controller: measured joints and motors, the estimated pose -> motor and brake
-    #    commands; its predicted object displacement is the estimator's motion model input.
+    #    commands. With `estimator.motion_model: controller` its predicted object displacement
+    #    is the estimator's motion model input (by default the estimator replays the joints).
     controller = builder.AddNamedSystem("controller", make_controller(scenario))
     builder.Connect(station.GetOutputPort("hand.joint_position_measured"),
                     controller.GetInputPort("joint_position_measured"))
@@ -70,8 +71,9 @@ def main():
                     controller.GetInputPort("motor_position_measured"))
     builder.Connect(estimator.GetOutputPort("object_pose_estimated"),
                     controller.GetInputPort("object_pose_estimated"))
-    builder.Connect(controller.GetOutputPort("predicted_object_displacement"),
-                    estimator.GetInputPort("predicted_object_displacement"))
+    if scenario.estimator.motion_model == "controller":
+        builder.Connect(controller.GetOutputPort("predicted_object_displacement"),
+                        estimator.GetInputPort("predicted_object_displacement"))
     builder.Connect(controller.GetOutputPort("motor_position_command"),
                     station.GetInputPort("hand.motor_position_command"))
     builder.Connect(controller.GetOutputPort("brake_command"),

@@ -95,7 +95,8 @@ class ServoConfig:
     """Dynamixel XM430-W350-R in current-based position mode (operating mode 5)."""
 
     # Current limit (A); the servo's torque constant makes this the tendon tension limit.
-    current_limit: float = 0.15
+    # 0.3 A: 0.4 N m at the spool, 40 N of tendon, about 2.5 N at a pad (docs/hand_design.md).
+    current_limit: float = 0.3
     torque_constant: float = 1.33  # N m / A (4.1 N m stall at ~3.1 A)
     # Position loop of the servo, as an implicit PD on the spool: N m/rad, N m s/rad.
     kp: float = 4.0
@@ -151,6 +152,12 @@ class EstimatorConfig:
     z_max_mm: float = 255.0
     d_tact_max_mm: float = 18.0
     motion_noise_std: list[float] = dc.field(default_factory=lambda: [0.0008, 0.0008, 0.01])
+    # The motion model's expected displacement (both are the paper's "action executed in a
+    # physics simulator"): "replay" re-runs the measured joint motion since the last update in
+    # a hand + object plant from the current estimate (estimation/motion_model.py); "controller"
+    # takes the MPPI's predicted displacement for its chosen plan, which its coarse rollouts
+    # overestimate where friction holds the object (a 4 mm bias in stalls, docs/hand_design.md).
+    motion_model: str = "replay"
     resample_ess_fraction: float = 0.5
     reject_penetrating: bool = True
     fiducial_noise_std: float = 0.0005
@@ -327,6 +334,7 @@ def validate(s: Scenario) -> None:
     _positive("tof.d_tact_max_mm", t.d_tact_max_mm)
     e = s.estimator
     _one_of("estimator.sensing", e.sensing, ("proximity", "tactile", "fiducial"))
+    _one_of("estimator.motion_model", e.motion_model, ("replay", "controller"))
     _one_of("estimator.state", e.state, ("xy", "xytheta"))
     if e.num_particles < 1:
         raise ScenarioError(f"estimator.num_particles must be >= 1, got {e.num_particles}")

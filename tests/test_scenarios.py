@@ -35,6 +35,7 @@ def _write(tmp_path, text):
     ("object: {shape: !Torus {radius: 0.04}}", "Torus"),
     ("tof: {mode: sonar}", "tof.mode"),
     ("estimator: {num_particles: 0}", "estimator.num_particles"),
+    ("estimator: {motion_model: kalman}", "estimator.motion_model"),
     ("object: {mass: -1}", "object.mass"),
 ])
 def test_bad_scenario_input_names_the_field(tmp_path, text, field):

@@ -64,6 +64,19 @@ def test_trial_diagram_ports_and_no_ground_truth(scenario, sensing):
         "object_pose_estimated": ("estimator", "object_pose_estimated")}
 
 
+@pytest.mark.parametrize("motion_model", ["replay", "controller"])
+def test_estimator_motion_model_source(scenario, motion_model):
+    """By default the estimator replays the measured joints; `estimator.motion_model:
+    controller` feeds it the MPPI's predicted displacement instead."""
+    scenario.estimator.num_particles = 100
+    scenario.estimator.motion_model = motion_model
+    parts = build_trial_diagram(scenario)
+    feeds = {(r.get_name(), r.get_input_port(i).get_name()): s.get_name()
+             for (r, i), (s, o) in parts.diagram.connection_map().items()}
+    wired = ("estimator", "predicted_object_displacement") in feeds
+    assert wired == (motion_model == "controller")
+
+
 def test_trial_diagram_meshcat_layers(scenario):
     from pydrake.geometry import Meshcat
 

@@ -27,13 +27,15 @@ class TrialSeries:
     est_xy: list = dc.field(default_factory=list)
     est_std: list = dc.field(default_factory=list)  # sqrt of the covariance diagonal (x, y)
     phase: list = dc.field(default_factory=list)  # 0 approach, 1 manipulation
+    config: list = dc.field(default_factory=list)  # MPPI's brake configuration (0..8), -1 before
 
-    def append(self, t, true_xy, est_xy, est_std, phase):
+    def append(self, t, true_xy, est_xy, est_std, phase, config=-1):
         self.t.append(float(t))
         self.true_xy.append([float(v) for v in true_xy])
         self.est_xy.append([float(v) for v in est_xy])
         self.est_std.append([float(v) for v in est_std])
         self.phase.append(int(phase))
+        self.config.append(int(config) if phase else -1)
 
     def arrays(self):
         return (np.asarray(self.t), np.asarray(self.true_xy).reshape(-1, 2),

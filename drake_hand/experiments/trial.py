@@ -66,8 +66,9 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
                     controller.GetInputPort("motor_position_measured"))
     builder.Connect(estimator.GetOutputPort("object_pose_estimated"),
                     controller.GetInputPort("object_pose_estimated"))
-    builder.Connect(controller.GetOutputPort("predicted_object_displacement"),
-                    estimator.GetInputPort("predicted_object_displacement"))
+    if scenario.estimator.motion_model == "controller":
+        builder.Connect(controller.GetOutputPort("predicted_object_displacement"),
+                        estimator.GetInputPort("predicted_object_displacement"))
     builder.Connect(controller.GetOutputPort("motor_position_command"),
                     station.GetInputPort("hand.motor_position_command"))
     builder.Connect(controller.GetOutputPort("brake_command"),
@@ -100,7 +101,8 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
               max_time: float | None = None) -> dict:
     """Runs the paper's task once in simulation; returns the metrics and the time series."""
-    from drake_hand.control.controller import DIAG_PHASE, DIAG_T_CONTACT, PHASE_MPPI
+    from drake_hand.control.controller import (DIAG_CONFIG, DIAG_PHASE, DIAG_T_CONTACT,
+                                               PHASE_MPPI)
 
     scenario = _seeded(scenario, seed)
     parts = build_trial_diagram(scenario, meshcat=meshcat)
@@ -135,7 +137,7 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
         if first_contact is None and diag[DIAG_T_CONTACT] >= 0:
             first_contact = float(diag[DIAG_T_CONTACT])
         series.append(t, truth[:2], est[:2], np.sqrt(np.maximum(np.diag(cov)[:2], 0)),
-                      phase == PHASE_MPPI)
+                      phase == PHASE_MPPI, diag[DIAG_CONFIG])
         horiz, planar = goal_errors(truth[:2], goal, task.success_axis)
         err_mm = np.linalg.norm(np.asarray(est[:2]) - truth[:2]) * 1e3
         if bar is not None:
