@@ -110,11 +110,13 @@ def test_trial_command_json(tmp_path):
     d = json.loads(out.read_text())
     for key in ("sensing", "seed", "success", "avg_pose_error_mm", "final_goal_distance_mm",
                 "final_horizontal_error_mm", "execution_time_s", "wall_time_s",
-                "real_time_factor", "series"):
+                "real_time_factor", "decision_ms_median", "series"):
         assert key in d, key
     assert d["sensing"] == "fiducial" and d["avg_pose_error_mm"] is None
     assert d["success"] is False  # 4 s is the approach only
+    assert d["decision_ms_median"] is None
     s = d["series"]
+    assert set(s["config"]) == {-1} and set(s["decision_ms"]) == {0.0}  # no MPPI yet
     assert len(s["t"]) == len(s["true_xy"]) == len(s["est_xy"]) >= 40
     assert s["t"][-1] == pytest.approx(4.0)
     # the object has not moved far from its initial pose and fiducial tracks it

@@ -32,6 +32,7 @@ def _summary_lines(r: dict) -> list[str]:
         f"at {f(r['first_contact_time_s'], ' s', '{:.1f}')}",
         f"wall time          {r['wall_time_s']:.1f} s (real-time factor "
         f"{f(r['real_time_factor'], '', '{:.2f}')})",
+        f"MPPI decision      {f(r.get('decision_ms_median'), ' ms', '{:.0f}')} median",
     ]
 
 

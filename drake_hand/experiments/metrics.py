@@ -28,14 +28,16 @@ class TrialSeries:
     est_std: list = dc.field(default_factory=list)  # sqrt of the covariance diagonal (x, y)
     phase: list = dc.field(default_factory=list)  # 0 approach, 1 manipulation
     config: list = dc.field(default_factory=list)  # MPPI's brake configuration (0..8), -1 before
+    decision_ms: list = dc.field(default_factory=list)  # wall time of MPPI's latest decision
 
-    def append(self, t, true_xy, est_xy, est_std, phase, config=-1):
+    def append(self, t, true_xy, est_xy, est_std, phase, config=-1, decision_ms=0.0):
         self.t.append(float(t))
         self.true_xy.append([float(v) for v in true_xy])
         self.est_xy.append([float(v) for v in est_xy])
         self.est_std.append([float(v) for v in est_std])
         self.phase.append(int(phase))
         self.config.append(int(config) if phase else -1)
+        self.decision_ms.append(float(decision_ms) if phase else 0.0)
 
     def arrays(self):
         return (np.asarray(self.t), np.asarray(self.true_xy).reshape(-1, 2),

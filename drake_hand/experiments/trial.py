@@ -101,8 +101,8 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
               max_time: float | None = None) -> dict:
     """Runs the paper's task once in simulation; returns the metrics and the time series."""
-    from drake_hand.control.controller import (DIAG_CONFIG, DIAG_PHASE, DIAG_T_CONTACT,
-                                               PHASE_MPPI)
+    from drake_hand.control.controller import (DIAG_CONFIG, DIAG_DECISION_MS, DIAG_PHASE,
+                                               DIAG_T_CONTACT, PHASE_MPPI)
 
     scenario = _seeded(scenario, seed)
     parts = build_trial_diagram(scenario, meshcat=meshcat)
@@ -137,7 +137,7 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
         if first_contact is None and diag[DIAG_T_CONTACT] >= 0:
             first_contact = float(diag[DIAG_T_CONTACT])
         series.append(t, truth[:2], est[:2], np.sqrt(np.maximum(np.diag(cov)[:2], 0)),
-                      phase == PHASE_MPPI, diag[DIAG_CONFIG])
+                      phase == PHASE_MPPI, diag[DIAG_CONFIG], diag[DIAG_DECISION_MS])
         horiz, planar = goal_errors(truth[:2], goal, task.success_axis)
         err_mm = np.linalg.norm(np.asarray(est[:2]) - truth[:2]) * 1e3
         if bar is not None:
@@ -163,6 +163,9 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     result["wall_time_s"] = wall
     result["simulated_time_s"] = t
     result["real_time_factor"] = t / wall if wall > 0 else None
+    decisions = np.asarray(series.decision_ms)[np.asarray(series.phase, bool)]
+    decisions = decisions[decisions > 0]
+    result["decision_ms_median"] = float(np.median(decisions)) if decisions.size else None
     result["series"] = dc.asdict(series)
     return result
 
