@@ -57,7 +57,13 @@ def worst_push(B, L, c1, c2):
     return worst
 
 
-def start_grasp_reach(B=0.16, L=(0.09, 0.05, 0.035), c=(58.8, 60.9), y_min=0.04):
+# (links L0, L1, Lt in m; the preset grasp's distal curls in deg) of models/hand.sdf and of the
+# first design (links 70 / 40 mm), whose start grasp stalled at +14 mm.
+THIS_HAND = ((0.09, 0.05, 0.035), (58.8, 60.9))
+FIRST_DESIGN = ((0.07, 0.04, 0.035), (46.4, 58.6))
+
+
+def start_grasp_reach(B=0.16, L=THIS_HAND[0], c=THIS_HAND[1], y_min=0.04):
     """Farthest object x that the pad of the start grasp's finger (distal joints braked at c)
     can still touch from the left, with the object no nearer the palm than y_min."""
     q = np.stack([J0, np.full_like(J0, np.deg2rad(c[0])), np.full_like(J0, np.deg2rad(c[1]))], -1)
@@ -69,8 +75,8 @@ def start_grasp_reach(B=0.16, L=(0.09, 0.05, 0.035), c=(58.8, 60.9), y_min=0.04)
 
 
 if __name__ == "__main__":
-    for name, L, c in (("this hand, links 90/50 mm", (0.09, 0.05, 0.035), (58.8, 60.9)),
-                       ("the first design, links 70/40 mm", (0.07, 0.04, 0.035), (46.4, 58.6))):
+    for name, (L, c) in (("this hand, links 90/50 mm", THIS_HAND),
+                         ("the first design, links 70/40 mm", FIRST_DESIGN)):
         print(f"start grasp of {name} (B = 0.16 m, distal {c[0]:.0f}/{c[1]:.0f} deg): object x "
               f"reachable up to {start_grasp_reach(L=L, c=c) * 1e3:.1f} mm (goal: +45 mm)")
     rows = []

@@ -163,8 +163,8 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     result["wall_time_s"] = wall
     result["simulated_time_s"] = t
     result["real_time_factor"] = t / wall if wall > 0 else None
-    decisions = np.asarray(series.decision_ms)[np.asarray(series.phase, bool)]
-    decisions = decisions[decisions > 0]
+    decisions = np.asarray(series.decision_ms)
+    decisions = decisions[decisions > 0]  # TrialSeries records 0 outside MPPI
     result["decision_ms_median"] = float(np.median(decisions)) if decisions.size else None
     result["series"] = dc.asdict(series)
     return result
