@@ -21,16 +21,33 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
 WIDTH, HEIGHT = 1024, 768
 
 
-def screenshot(html: Path, png: Path, budget_ms: int = 8000, attempts: int = 3) -> np.ndarray:
-    """Headless Chromium's screenshot of `html`; a run that hangs (seen now and then with
-    software WebGL) is killed and retried with a fresh profile."""
+# Appended to a copy of the replay: pause the animation and jump to its last frame, so the
+# screenshot shows the end of the run without Chromium rendering every frame of the playback
+# in software WebGL (8 s of virtual time took 17 s to over 2 min on these machines).
+SEEK_TO_END = """<script>
+(function seekToEnd() {
+  const animator = viewer.animator;
+  if (animator && animator.duration > 0) { animator.pause(); animator.seek(animator.duration); }
+  else setTimeout(seekToEnd, 20);
+})();
+</script>
+"""
+
+
+def screenshot(html: Path, png: Path, budget_ms: int = 1500, attempts: int = 3) -> np.ndarray:
+    """Headless Chromium's screenshot of the last frame of the replay `html`; a run that hangs
+    is killed and retried with a fresh profile."""
+    page = html.read_text()
+    at_end = png.with_suffix(".html")
+    cut = page.rindex("</body>")
+    at_end.write_text(page[:cut] + SEEK_TO_END + page[cut:])
     for attempt in range(attempts):
         with tempfile.TemporaryDirectory() as profile:
             try:
                 subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}",
                                 f"--virtual-time-budget={budget_ms}",
                                 f"--window-size={WIDTH},{HEIGHT}", f"--screenshot={png}",
-                                html.resolve().as_uri()],
+                                at_end.resolve().as_uri()],
                                check=True, capture_output=True, timeout=60)
                 break
             except subprocess.TimeoutExpired:
