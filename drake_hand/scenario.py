@@ -195,15 +195,24 @@ class ControllerConfig:
     rollout_object_base: str = "free"
     rollout_planar_damping: list[float] = dc.field(default_factory=lambda: [40.0, 40.0, 0.05])
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
-    # rollout_time_step; horizon * horizon_step is the lookahead (0.8 s). The paper's 5 Hz
+    # rollout_time_step; horizon * horizon_step is the lookahead (0.4 s). The paper's 5 Hz
     # period as the step (a 2 s lookahead) does not fit 297 x 10 rollouts on 2 cores; the
     # controller executes the plan's first 1 / (rate_hz * horizon_step) steps each period.
-    horizon_step: float = 0.08
+    # 0.08 (0.8 s) was the default before: same success (8/10 proximity trials), twice the
+    # decision time (README, "Choosing the lookahead and the stall rule").
+    horizon_step: float = 0.04
     # Nominal motor sequences are kept within slack_margin (rad of the motor) below the angle at
     # which the tendon is taut at the measured joints: a released finger is held by friction
     # on the object, not by its spring, and slack must be wound back before it pushes again.
     # Larger values let MPPI extend a fingertip by its spring (docs/hand_design.md).
     slack_margin: float = 0.05
+    # Stall rule (beyond the paper): when, for `stall_decisions` decisions in a row, the
+    # executed plan's predicted progress toward the goal exceeded the estimated progress by
+    # more than `stall_shortfall` (m), the current configuration is set aside for one decision
+    # (the cheapest other one is taken). The rollouts' optimism in stiction otherwise keeps a
+    # stalled configuration forever under the 25 % rule. 0 turns the rule off (the paper).
+    stall_decisions: int = 3
+    stall_shortfall: float = 0.001
     workers: int = 2
     seed: int = 2
 
@@ -356,6 +365,9 @@ def validate(s: Scenario) -> None:
     _one_of("controller.rollout_object_base", c.rollout_object_base, ("free", "planar"))
     _positive("controller.horizon_step", c.horizon_step)
     _positive("controller.slack_margin", c.slack_margin)
+    if c.stall_decisions < 0:
+        raise ScenarioError(f"controller.stall_decisions must be >= 0, got {c.stall_decisions}")
+    _positive("controller.stall_shortfall", c.stall_shortfall)
     if c.workers < 1:
         raise ScenarioError(f"controller.workers must be >= 1, got {c.workers}")
     if not 0 <= c.switch_threshold < 1:

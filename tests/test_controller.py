@@ -1,6 +1,8 @@
 """HybridMPPIController in closed loop with the simulated station (object pose from ground truth,
 i.e. fiducial-like): ports, the approach phase, and MPPI near the goal."""
 
+import dataclasses as dc
+
 import numpy as np
 from drake_hand.control.commands import ClosedLoop, mid_task_state
 from drake_hand.control.controller import (DIAG_CONFIG, DIAG_DECISION_MS, DIAG_PHASE, DIAG_SIZE,
@@ -20,6 +22,38 @@ def test_ports(scenario):
     ctx = c.CreateDefaultContext()
     assert ctx.num_abstract_states() == 1  # all mutable state lives in the Context
     np.testing.assert_allclose(c.GetOutputPort("brake_command").Eval(ctx), np.ones(6))
+
+
+def test_stall_rule_counts_shortfalls_and_sets_aside(scenario):
+    """Constructed decisions: a plan predicting 3 mm toward the goal while the estimate moves
+    0.5 mm counts as a shortfall; the third in a row sets the configuration aside and resets
+    the count; a decision that delivers its prediction resets it; 0 turns the rule off."""
+    from drake_hand.control.controller import ControllerState
+
+    c = HybridMPPIController(scenario, workers=1)
+    goal = np.asarray(scenario.object.goal_xy, float)
+    s = ControllerState()
+    xy = goal - [0.02, 0.0]
+    assert c._update_stall(s, xy) is False  # no previous decision yet
+    verdicts = []
+    for _ in range(4):
+        s.predicted_dxy = np.array([0.003, 0.0])
+        xy = xy + [0.0005, 0.0]
+        verdicts.append(c._update_stall(s, xy))
+    assert verdicts == [False, False, True, False] and s.stalled == 1
+    s.predicted_dxy = np.array([0.003, 0.0])
+    assert c._update_stall(s, xy + [0.0028, 0.0]) is False and s.stalled == 0
+    # Moving the predicted distance the wrong way is a shortfall too.
+    s.predicted_dxy = np.array([0.003, 0.0])
+    c._update_stall(s, s.last_obj_xy - [0.003, 0.0])
+    assert s.stalled == 1
+    off = HybridMPPIController(dc.replace(scenario, controller=dc.replace(
+        scenario.controller, stall_decisions=0)), workers=1)
+    s = ControllerState()
+    off._update_stall(s, xy)
+    for _ in range(5):
+        s.predicted_dxy = np.array([0.003, 0.0])
+        assert off._update_stall(s, xy) is False
 
 
 def test_approach_ends_in_contact_at_initial_pose(scenario):

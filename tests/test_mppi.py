@@ -49,6 +49,14 @@ def test_hysteresis_sequence_over_decisions():
     assert seen == [1, 1, 0, 0]
 
 
+def test_set_aside_takes_the_cheapest_other_configuration():
+    """The stall rule's selection: the current configuration is excluded even when cheapest."""
+    costs = np.array([5.0, 4.0, 3.0, 9.0, 2.5, 8.0, 7.0, 6.0, 3.1])
+    assert select_configuration(costs, 4, 0.25, set_aside=True) == 2
+    assert select_configuration(costs, 4, 0.25) == 4
+    assert select_configuration(costs, -1, 0.25, set_aside=True) == 4  # nothing to set aside
+
+
 def test_cost_counts_missing_contacts_and_goal_distance():
     goal = np.array([0.045, 0.045])
     miss = np.array([[0, 0, 0], [2, 2, 2], [1, 0, 2], [0, 0, 0]])

@@ -37,6 +37,7 @@ def _write(tmp_path, text):
     ("estimator: {num_particles: 0}", "estimator.num_particles"),
     ("estimator: {motion_model: kalman}", "estimator.motion_model"),
     ("object: {mass: -1}", "object.mass"),
+    ("controller: {stall_decisions: -1}", "controller.stall_decisions"),
 ])
 def test_bad_scenario_input_names_the_field(tmp_path, text, field):
     with pytest.raises(ScenarioError, match=field):

@@ -21,7 +21,7 @@ one abstract-state `ControllerState`. The only thing on `self` is the rollout en
 (RolloutEngine: the rollout Diagram and its per-configuration contexts) and immutable
 configuration.
 
-The MPPI horizon step is controller.horizon_step (0.08 s by default), shorter than the control
+The MPPI horizon step is controller.horizon_step (0.04 s by default), shorter than the control
 period (0.2 s): over one period the motor command follows the chosen plan's first
 period/horizon_step steps (a zero-order hold on each), and the warm start shifts every
 configuration's sequence by that many steps (with horizon_step = period this is the paper's
@@ -51,7 +51,8 @@ DIAG_DECISION_MS = 10
 DIAG_PHASE = 11
 DIAG_T_CONTACT = 12
 DIAG_GOAL_DISTANCE = 13  # from the estimated pose, m
-DIAG_SIZE = 14
+DIAG_STALLED = 14  # the stall rule's count (controller.stall_decisions)
+DIAG_SIZE = 15
 
 
 @dc.dataclass
@@ -67,13 +68,16 @@ class ControllerState:
     t_close: float = -1.0
     t_contact: float = -1.0
     predicted_dxy: np.ndarray = dc.field(default_factory=lambda: np.zeros(2))
+    last_obj_xy: np.ndarray | None = None  # estimated object (x, y) at the last decision
+    stalled: int = 0  # decisions in a row whose plan fell short of its predicted progress
     diagnostics: np.ndarray = dc.field(default_factory=lambda: np.r_[-1.0, np.full(9, np.nan),
-                                                                     0.0, 0.0, -1.0, np.nan])
+                                                                     0.0, 0.0, -1.0, np.nan,
+                                                                     0.0])
 
 
 class HybridMPPIController(LeafSystem):
     """See the module docstring. `HybridMPPIController(scenario)` builds its own rollout pool
-    (scenario.controller.workers processes); pass `rollouts=` to share one, `workers=` to override,
+    (scenario.controller.workers threads); pass `rollouts=` to share one, `workers=` to override,
     `skip_approach=True` to start in the MPPI phase (tests, mid-task starts)."""
 
     def __init__(self, scenario: Scenario, rollouts: RolloutEngine | None = None,
@@ -223,8 +227,9 @@ class HybridMPPIController(LeafSystem):
         rng = np.random.default_rng([self._seed, s.rng_counter])
         s.rng_counter += 1
         start = np.clip(s.plan[-1] if s.plan.shape[0] > 0 else m, lo, hi)
+        set_aside = self._update_stall(s, obj[:2])
         res = self._mppi.plan(s.nominals, s.config, lambda i, a: self._rollouts.run(x0, i, a), rng,
-                              start=start)
+                              start=start, set_aside=set_aside)
         n = self._steps_per_period
         s.config = res.config
         s.plan = res.sequence[:n].copy()
@@ -236,6 +241,24 @@ class HybridMPPIController(LeafSystem):
         s.diagnostics[DIAG_CONFIG] = res.config
         s.diagnostics[DIAG_COSTS] = res.config_costs
         s.diagnostics[DIAG_DECISION_MS] = (time.perf_counter() - t0) * 1e3
+        s.diagnostics[DIAG_STALLED] = s.stalled
+
+    def _update_stall(self, s: ControllerState, obj_xy) -> bool:
+        """The stall rule (scenario.controller.stall_decisions): counts decisions whose plan
+        made less progress toward the goal (estimated) than its rollout predicted, by more than
+        stall_shortfall; True (set the configuration aside) when the count reaches the limit."""
+        c = self._scenario.controller
+        goal = np.asarray(self._scenario.object.goal_xy, float)
+        if s.last_obj_xy is not None and c.stall_decisions > 0:
+            before = np.linalg.norm(s.last_obj_xy - goal)
+            predicted = before - np.linalg.norm(s.last_obj_xy + s.predicted_dxy - goal)
+            actual = before - np.linalg.norm(obj_xy - goal)
+            s.stalled = s.stalled + 1 if predicted - actual > c.stall_shortfall else 0
+        s.last_obj_xy = np.asarray(obj_xy, float).copy()
+        if c.stall_decisions > 0 and s.stalled >= c.stall_decisions:
+            s.stalled = 0
+            return True
+        return False
 
     def _mppi_shift(self, nominals):
         from drake_hand.control.mppi import shift
@@ -251,5 +274,5 @@ def make_controller(scenario: Scenario, **kwargs) -> HybridMPPIController:
 
 __all__ = ["HybridMPPIController", "ControllerState", "make_controller", "PHASE_APPROACH",
            "PHASE_CLOSE", "PHASE_MPPI", "DIAG_SIZE", "DIAG_CONFIG", "DIAG_COSTS",
-           "DIAG_DECISION_MS", "DIAG_PHASE", "DIAG_T_CONTACT", "DIAG_GOAL_DISTANCE",
+           "DIAG_DECISION_MS", "DIAG_PHASE", "DIAG_T_CONTACT", "DIAG_GOAL_DISTANCE", "DIAG_STALLED",
            "NUM_CONFIGS"]

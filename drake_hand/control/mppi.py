@@ -148,9 +148,16 @@ def config_costs_from_samples(costs, config_idx, num_configs: int = NUM_CONFIGS)
     return out
 
 
-def select_configuration(config_costs, current: int, switch_threshold: float) -> int:
-    """The hybrid selection rule. current < 0 means no decision yet (take the cheapest)."""
+def select_configuration(config_costs, current: int, switch_threshold: float,
+                         set_aside: bool = False) -> int:
+    """The hybrid selection rule. current < 0 means no decision yet (take the cheapest).
+    set_aside=True (the controller's stall rule) takes the cheapest configuration other than
+    `current`."""
     c = np.asarray(config_costs, float)
+    if set_aside and current >= 0:
+        c = c.copy()
+        c[current] = np.inf
+        return int(np.argmin(c))
     best = int(np.argmin(c))
     if current < 0 or not np.isfinite(c[current]):
         return best
@@ -200,12 +207,14 @@ class HybridMPPI:
         return np.tile(m, (self.p.num_configs, self.p.horizon, 1))
 
     def plan(self, nominals, current: int, rollout: RolloutFn, rng: np.random.Generator,
-             evaluate_averages: str = "chosen", start=None) -> PlanResult:
+             evaluate_averages: str = "chosen", start=None,
+             set_aside: bool = False) -> PlanResult:
         """One decision. evaluate_averages: "all" rolls out every configuration's averaged
         sequence and uses those costs as the configuration costs (9 extra rollouts); "chosen"
         (default) uses the minimum sample cost per configuration and rolls out only the chosen
         configuration's average (for its predicted object path); "none" skips that too.
-        `start` (2,): the motor command being executed, from which sequences are rate-limited."""
+        `start` (2,): the motor command being executed, from which sequences are rate-limited.
+        set_aside: see select_configuration."""
         p = self.p
         idx, acts = sample_sequences(nominals, p.per_config, p.noise_std, p.lo, p.hi, rng,
                                      p.random_walk,
@@ -224,7 +233,7 @@ class HybridMPPI:
             pred = axy
         else:
             cfg_costs = jmin
-        k = select_configuration(cfg_costs, current, p.switch_threshold)
+        k = select_configuration(cfg_costs, current, p.switch_threshold, set_aside)
         if evaluate_averages == "chosen":
             _, axy = rollout(np.array([k]), avg[k:k + 1])
             pred[k] = axy[0]
