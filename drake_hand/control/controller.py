@@ -248,14 +248,16 @@ class HybridMPPIController(LeafSystem):
         made less progress toward the goal (estimated) than its rollout predicted, by more than
         stall_shortfall; True (set the configuration aside) when the count reaches the limit."""
         c = self._scenario.controller
-        goal = np.asarray(self._scenario.object.goal_xy, float)
-        if s.last_obj_xy is not None and c.stall_decisions > 0:
+        if c.stall_decisions == 0:
+            return False
+        goal = self._mppi.goal
+        if s.last_obj_xy is not None:
             before = np.linalg.norm(s.last_obj_xy - goal)
             predicted = before - np.linalg.norm(s.last_obj_xy + s.predicted_dxy - goal)
             actual = before - np.linalg.norm(obj_xy - goal)
             s.stalled = s.stalled + 1 if predicted - actual > c.stall_shortfall else 0
         s.last_obj_xy = np.asarray(obj_xy, float).copy()
-        if c.stall_decisions > 0 and s.stalled >= c.stall_decisions:
+        if s.stalled >= c.stall_decisions:
             s.stalled = 0
             return True
         return False
