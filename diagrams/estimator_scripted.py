@@ -9,7 +9,7 @@ import argparse
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hand.estimation.particle_filter import make_estimator
+from drake_hand.experiments.wiring import add_estimator
 from drake_hand.scenario import load_scenario
 from drake_hand.station.brakes import StationSimulator
 from drake_hand.station.scripted import add_schedule, approach_schedule
@@ -34,7 +34,7 @@ def main():
     builder = DiagramBuilder()
     station = builder.AddSystem(MakeHandStation(scenario, meshcat=meshcat))
     add_schedule(builder, station, *approach_schedule(scenario))
-    estimator = make_estimator(scenario, meshcat, builder=builder, station=station)
+    estimator = add_estimator(builder, scenario, station, meshcat)
     diagram = builder.Build()
 
     sim = StationSimulator(diagram, scenario)

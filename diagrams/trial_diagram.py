@@ -1,4 +1,4 @@
-"""Example: the paper's trial Diagram assembled step by step (what build_trial_diagram does).
+"""Example: the paper's trial Diagram assembled and run in a page (what `drake-hand trial` does).
 
     station (simulated hand, MakeHandStation)
       -> estimator (particle filter)  -> controller (approach, then hybrid MPPI) -> station
@@ -15,10 +15,7 @@ import argparse
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hand.control.controller import DIAG_CONFIG, DIAG_PHASE, make_controller
-from drake_hand.control.visualization import ControllerVisualizer
-from drake_hand.estimation.particle_filter import make_estimator
-from drake_hand.estimation.visualization import EstimatorVisualizer
+from drake_hand.experiments.wiring import add_trial_systems
 from drake_hand.scenario import load_scenario
 from drake_hand.station.brakes import StationSimulator
 from drake_hand.station.station import MakeHandStation
@@ -51,49 +48,15 @@ def main():
     #    hand, the true object, the goal and the beams. Its subsystem name is "hand_station".
     station = builder.AddSystem(MakeHandStation(scenario, meshcat=meshcat))
 
-    # 2. The estimator reads only hand.* ports (fiducial mode: also the ground truth).
-    estimator = builder.AddNamedSystem("estimator", make_estimator(scenario))
-    builder.Connect(station.GetOutputPort("hand.joint_position_measured"),
-                    estimator.GetInputPort("joint_position_measured"))
-    builder.Connect(station.GetOutputPort("hand.tof_range_measured"),
-                    estimator.GetInputPort("tof_range_measured"))
-    if scenario.estimator.sensing == "fiducial":
-        builder.Connect(station.GetOutputPort("sim.object_pose"),
-                        estimator.GetInputPort("object_pose_true"))
-
-    # 3. The controller: measured joints and motors, the estimated pose -> motor and brake
-    #    commands. With `estimator.motion_model: controller` its predicted object displacement
-    #    is the estimator's motion model input (by default the estimator replays the joints).
-    controller = builder.AddNamedSystem("controller", make_controller(scenario))
-    builder.Connect(station.GetOutputPort("hand.joint_position_measured"),
-                    controller.GetInputPort("joint_position_measured"))
-    builder.Connect(station.GetOutputPort("hand.motor_position_measured"),
-                    controller.GetInputPort("motor_position_measured"))
-    builder.Connect(estimator.GetOutputPort("object_pose_estimated"),
-                    controller.GetInputPort("object_pose_estimated"))
-    if scenario.estimator.motion_model == "controller":
-        builder.Connect(controller.GetOutputPort("predicted_object_displacement"),
-                        estimator.GetInputPort("predicted_object_displacement"))
-    builder.Connect(controller.GetOutputPort("motor_position_command"),
-                    station.GetInputPort("hand.motor_position_command"))
-    builder.Connect(controller.GetOutputPort("brake_command"),
-                    station.GetInputPort("hand.brake_command"))
-
-    # 4. Meshcat layers of the estimator and the controller.
-    if meshcat is not None:
-        est_vis = builder.AddNamedSystem("estimator_visualizer",
-                                         EstimatorVisualizer(meshcat, scenario))
-        builder.Connect(estimator.GetOutputPort("object_pose_estimated"),
-                        est_vis.GetInputPort("object_pose_estimated"))
-        builder.Connect(estimator.GetOutputPort("particles"), est_vis.GetInputPort("particles"))
-        ctl_vis = builder.AddNamedSystem("controller_visualizer",
-                                         ControllerVisualizer(meshcat, scenario))
-        builder.Connect(controller.GetOutputPort("diagnostics"),
-                        ctl_vis.GetInputPort("diagnostics"))
-        builder.Connect(controller.GetOutputPort("brake_command"),
-                        ctl_vis.GetInputPort("brake_command"))
-        builder.Connect(station.GetOutputPort("hand.joint_position_measured"),
-                        ctl_vis.GetInputPort("joint_position_measured"))
+    # 2. The estimator and the controller, connected by port name (docs/architecture.md):
+    #      station hand.joint_position_measured, hand.tof_range_measured -> estimator
+    #        (fiducial mode: also sim.object_pose, the ground truth)
+    #      estimator object_pose_estimated -> controller
+    #      station hand.joint_position_measured, hand.motor_position_measured -> controller
+    #      controller motor_position_command, brake_command -> station hand.* inputs
+    #    With meshcat, their layers too: estimate and particles, free joints.
+    systems = add_trial_systems(builder, scenario, station, meshcat=meshcat)
+    estimator, controller = systems.estimator, systems.controller
 
     diagram = builder.Build()
     diagram.set_name("drake_hand_trial")
@@ -112,14 +75,14 @@ def main():
             return
         est = estimator.GetOutputPort("object_pose_estimated").Eval(est_ctx)
         true = station.GetOutputPort("sim.object_pose").Eval(station_ctx)
-        diag = controller.GetOutputPort("diagnostics").Eval(ctl_ctx)
-        phase = PHASES[int(diag[DIAG_PHASE])]
+        diag = controller.GetOutputPort("diagnostics").Eval(ctl_ctx)  # ControllerDiagnostics
+        phase = PHASES[diag.phase]
         err = np.linalg.norm(est[:2] - true[:2]) * 1e3
         goal = np.linalg.norm(true[:2] - np.asarray(scenario.object.goal_xy)) * 1e3
         print(f"t={t:5.1f} s  estimate ({est[0] * 1e3:6.1f}, {est[1] * 1e3:6.1f}) mm  "
               f"truth ({true[0] * 1e3:6.1f}, {true[1] * 1e3:6.1f}) mm  error {err:4.1f} mm  "
               f"goal {goal:5.1f} mm  {phase}"
-              + (f" (config {int(diag[DIAG_CONFIG])})" if phase == "MPPI" else ""))
+              + (f" (config {diag.config})" if phase == "MPPI" else ""))
 
     report(0.0)
     sim.advance_to(args.duration, callback=report)

@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_hand.scenario import load_scenario
 from drake_hand.station.brakes import StationSimulator
-from drake_hand.station.station import MakeHandStation
+from drake_hand.station.station import MakeHandStation, add_constant_commands
 
 
 @pytest.fixture
@@ -27,10 +26,7 @@ class StationHarness:
     def __init__(self, scenario, meshcat=None):
         b = DiagramBuilder()
         self.station = b.AddSystem(MakeHandStation(scenario, meshcat=meshcat))
-        self.motor = b.AddSystem(ConstantVectorSource(np.zeros(2)))
-        self.brake = b.AddSystem(ConstantVectorSource(np.ones(6)))
-        b.Connect(self.motor.get_output_port(), self.station.GetInputPort("hand.motor_position_command"))
-        b.Connect(self.brake.get_output_port(), self.station.GetInputPort("hand.brake_command"))
+        self.motor, self.brake = add_constant_commands(b, self.station)
         self.diagram = b.Build()
         self.sim = StationSimulator(self.diagram, scenario)
         self.sim.initialize()
@@ -52,7 +48,7 @@ class StationHarness:
 
     def q(self):
         """True finger joint angles (rad) from the plant."""
-        from drake_hand.station.plant import JOINT_NAMES
+        from drake_hand.hand.plant import JOINT_NAMES
 
         pc = self.sim.plant_context()
         return np.array([self.sim.plant.GetJointByName(n).get_angle(pc) for n in JOINT_NAMES])

@@ -4,9 +4,8 @@ i.e. fiducial-like): ports, the approach phase, and MPPI near the goal."""
 import dataclasses as dc
 
 import numpy as np
-from drake_hand.control.commands import ClosedLoop, mid_task_state
-from drake_hand.control.controller import (DIAG_CONFIG, DIAG_DECISION_MS, DIAG_PHASE, DIAG_SIZE,
-                                           DIAG_T_CONTACT, PHASE_MPPI, HybridMPPIController)
+from drake_hand.control.controller import PHASE_MPPI, HybridMPPIController
+from drake_hand.experiments.wiring import ClosedLoop, mid_task_state
 
 
 def test_ports(scenario):
@@ -16,9 +15,12 @@ def test_ports(scenario):
     assert sizes == {"joint_position_measured": 6, "motor_position_measured": 2,
                      "object_pose_estimated": 3}
     outs = {c.get_output_port(i).get_name(): c.get_output_port(i).size()
-            for i in range(c.num_output_ports())}
-    assert outs == {"motor_position_command": 2, "brake_command": 6, "diagnostics": DIAG_SIZE,
+            for i in range(c.num_output_ports()) if c.get_output_port(i).get_data_type().name
+            == "kVectorValued"}
+    assert outs == {"motor_position_command": 2, "brake_command": 6,
                     "predicted_object_displacement": 2}
+    diag = c.GetOutputPort("diagnostics").Eval(c.CreateDefaultContext())
+    assert diag.phase == 0 and diag.config == -1 and diag.t_contact == -1.0
     ctx = c.CreateDefaultContext()
     assert ctx.num_abstract_states() == 1  # all mutable state lives in the Context
     np.testing.assert_allclose(c.GetOutputPort("brake_command").Eval(ctx), np.ones(6))
@@ -60,40 +62,34 @@ def test_approach_ends_in_contact_at_initial_pose(scenario):
     """The approach switches to MPPI between 2 and 7 s, with the cylinder (seen just before the
     switch, i.e. before MPPI's first action) within 6 mm of its initial pose."""
     cl = ClosedLoop(scenario, workers=1)
-    try:
-        switched = obj_before = None
-        while cl.sim.context.get_time() < 8.0:
-            obj_before = cl.out("sim.object_pose")[:2]
-            cl.advance(0.2)
-            d = cl.diagnostics()
-            if d[DIAG_PHASE] == PHASE_MPPI:
-                switched = d
-                break
-        assert switched is not None, "approach never switched to MPPI"
-        t_contact = switched[DIAG_T_CONTACT]
-        assert 2.0 < t_contact < 7.0
-        assert np.linalg.norm(obj_before - np.asarray(scenario.object.initial_xy)) < 0.006
-    finally:
-        cl.close()
+    switched = obj_before = None
+    while cl.sim.context.get_time() < 8.0:
+        obj_before = cl.out("sim.object_pose")[:2]
+        cl.advance(0.2)
+        d = cl.diagnostics()
+        if d.phase == PHASE_MPPI:
+            switched = d
+            break
+    assert switched is not None, "approach never switched to MPPI"
+    t_contact = switched.t_contact
+    assert 2.0 < t_contact < 7.0
+    assert np.linalg.norm(obj_before - np.asarray(scenario.object.initial_xy)) < 0.006
 
 
 def test_approach_contact_at_switch_instant(scenario):
     """Runs to just before the switch and checks the station's contact results there."""
     cl = ClosedLoop(scenario, workers=1)
-    try:
-        tips_at_switch = None
-        prev_tips = 0
-        while cl.sim.context.get_time() < 8.0:
-            prev_tips = cl.tips_in_contact()
-            cl.advance(0.2)
-            if cl.diagnostics()[DIAG_PHASE] == PHASE_MPPI:
-                tips_at_switch = prev_tips
-                break
-        # The decision at the switch time saw the state after the previous advance.
-        assert tips_at_switch is not None
-        assert tips_at_switch == 2
-    finally:
-        cl.close()
+    tips_at_switch = None
+    prev_tips = 0
+    while cl.sim.context.get_time() < 8.0:
+        prev_tips = cl.tips_in_contact()
+        cl.advance(0.2)
+        if cl.diagnostics().phase == PHASE_MPPI:
+            tips_at_switch = prev_tips
+            break
+    # The decision at the switch time saw the state after the previous advance.
+    assert tips_at_switch is not None
+    assert tips_at_switch == 2
 
 
 def test_mppi_reaches_the_goal_from_a_few_mm_away(scenario):
@@ -103,18 +99,15 @@ def test_mppi_reaches_the_goal_from_a_few_mm_away(scenario):
     start = mid_task_state(scenario, xy=(0.042, 0.045))
     cl = ClosedLoop(scenario, initial=start)
     goal_x = scenario.object.goal_xy[0]
-    try:
-        dx = []
-        for _ in range(40):
-            cl.advance(0.1)
-            dx.append(abs(cl.out("sim.object_pose")[0] - goal_x))
-            if dx[-1] < scenario.task.success_distance:
-                break
-        d = cl.diagnostics()
-        assert 0 <= d[DIAG_CONFIG] < 9 and d[DIAG_DECISION_MS] > 0
-        assert min(dx) < scenario.task.success_distance, dx
-        pred = cl.controller.GetOutputPort("predicted_object_displacement").Eval(
-            cl.controller.GetMyContextFromRoot(cl.sim.context))
-        assert np.all(np.isfinite(pred)) and np.linalg.norm(pred) < 0.02
-    finally:
-        cl.close()
+    dx = []
+    for _ in range(40):
+        cl.advance(0.1)
+        dx.append(abs(cl.out("sim.object_pose")[0] - goal_x))
+        if dx[-1] < scenario.task.success_distance:
+            break
+    d = cl.diagnostics()
+    assert 0 <= d.config < 9 and d.decision_ms > 0
+    assert min(dx) < scenario.task.success_distance, dx
+    pred = cl.controller.GetOutputPort("predicted_object_displacement").Eval(
+        cl.controller.GetMyContextFromRoot(cl.sim.context))
+    assert np.all(np.isfinite(pred)) and np.linalg.norm(pred) < 0.02

@@ -7,7 +7,7 @@ from typer.testing import CliRunner
 
 from drake_hand.cli import app
 from drake_hand.hardware.config import ConfigError, HardwareConfig, load_hardware_config
-from drake_hand.hardware.emulated_hand import EmulatedHand
+from drake_hand.emulation.emulated_hand import EmulatedHand
 
 
 def test_shipped_config_loads():

@@ -6,11 +6,11 @@ import lcm
 import numpy as np
 import pytest
 
-from drake_hand.hardware.board_emulator import BoardEmulator, angles_to_counts
+from drake_hand.emulation.board_emulator import BoardEmulator, angles_to_counts
 from drake_hand.hardware.config import HardwareConfig
 from drake_hand.hardware.driver import HandDriver, counts_to_joint_angles
 from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
-from drake_hand.hardware.servo_emulator import RAD_PER_COUNT, ServoEmulator
+from drake_hand.emulation.servo_emulator import RAD_PER_COUNT, ServoEmulator
 
 SAFE = [1, 0, 1, 0, 1, 0]
 

@@ -11,9 +11,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_hand.hardware.driver import HandDriver
-from drake_hand.hardware.interface import MakeHardwareInterface, status_state
+from drake_hand.station.hardware_interface import MakeHardwareInterface, status_state
 from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
-from drake_hand.hardware.sim_physics import EmulatedRig
+from drake_hand.emulation.rig import EmulatedRig
 
 
 class EndToEnd:
@@ -30,9 +30,9 @@ class EndToEnd:
                                                          hardware_config=self.cfg))
         self.estimator = None
         if estimator:
-            from drake_hand.estimation.particle_filter import make_estimator
+            from drake_hand.experiments.wiring import add_estimator
 
-            self.estimator = make_estimator(scenario, builder=b, station=self.station)
+            self.estimator = add_estimator(b, scenario, self.station)
         self.diagram = b.Build()
         self.sim = Simulator(self.diagram)
         self.root = self.sim.get_mutable_context()
@@ -136,7 +136,7 @@ def _estimator_available():
 @pytest.mark.skipif(not _estimator_available(),
                     reason="drake_hand.estimation.particle_filter does not import yet")
 def test_replayed_log_matches_live_estimate(scenario, tmp_path):
-    from drake_hand.hardware.replay import read_status_log, replay_log, write_status_log
+    from drake_hand.experiments.replay import read_status_log, replay_log, write_status_log
 
     scenario.estimator.num_particles = 200
     rig = EndToEnd(scenario, tmp_path, estimator=True)

@@ -6,14 +6,14 @@ from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 
 from drake_hand.hardware.config import HardwareConfig
-from drake_hand.hardware.interface import (
+from drake_hand.station.hardware_interface import (
     FAULT_FLAGS,
     HARDWARE_ONLY_PORTS,
-    DrakeLcmAdapter,
     MakeHardwareInterface,
     describe_status,
     status_state,
 )
+from drake_hand.emulation.rig import DrakeLcmAdapter
 from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
 from drake_hand.station.station import MakeHandStation
 
@@ -135,7 +135,7 @@ def test_bad_pump_name_raises(scenario):
 def test_teleop_sliders_drive_simulated_station(scenario):
     from pydrake.geometry import Meshcat
 
-    from drake_hand.hardware.teleop import BRAKE_SLIDERS, MOTOR_SLIDERS, run_teleop
+    from drake_hand.experiments.teleop import BRAKE_SLIDERS, MOTOR_SLIDERS, run_teleop
 
     meshcat = Meshcat()
     seen = []
@@ -157,7 +157,7 @@ def test_teleop_sliders_drive_simulated_station(scenario):
 def test_teleop_on_hardware_interface_shows_stale(scenario):
     from pydrake.geometry import Meshcat
 
-    from drake_hand.hardware.teleop import run_teleop
+    from drake_hand.experiments.teleop import run_teleop
 
     lines = []
     r = run_teleop(scenario, Meshcat(), hardware=True, duration=0.3, realtime_rate=0.0,
@@ -171,7 +171,7 @@ def test_replay_cli_and_log_helpers(scenario, tmp_path):
     from typer.testing import CliRunner
 
     from drake_hand.cli import app
-    from drake_hand.hardware.replay import read_status_log, write_status_log
+    from drake_hand.experiments.replay import read_status_log, write_status_log
 
     msgs = []
     for k in range(20):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from dynamixel_sdk import COMM_SUCCESS, PacketHandler, PortHandler
 
-from drake_hand.hardware import servo_emulator as se
+from drake_hand.emulation import servo_emulator as se
 from drake_hand.hardware.servo_bus import ServoBus, ServoBusError
 
 

@@ -1,6 +1,8 @@
 """Hybrid MPPI math (pure numpy): selection + hysteresis, cost, averaging, warm start, and cost
 reduction on a toy (non-Drake) rollout problem."""
 
+import dataclasses as dc
+
 import numpy as np
 import pytest
 
@@ -8,6 +10,7 @@ from drake_hand.control.mppi import (HybridMPPI, MPPIParams, config_costs_from_s
                                      sample_sequences, select_configuration, shift,
                                      trajectory_cost, weighted_average)
 from drake_hand.control.rollout import BRAKE_CONFIGS
+from drake_hand.scenario import load_scenario
 
 
 def test_brake_configurations_one_free_joint_per_finger():
@@ -103,7 +106,7 @@ def test_mppi_reduces_cost_on_toy_problem():
         xy = np.stack([dx, np.zeros_like(dx)], axis=-1)
         return np.zeros(dx.shape), xy
 
-    p = MPPIParams(noise_std=1.0, lo=-0.5, hi=12.0)
+    p = dc.replace(MPPIParams.from_scenario(load_scenario()), noise_std=1.0)
     mppi = HybridMPPI(p, goal)
     nom = mppi.initial_nominals([0.0, 0.0])
     rng = np.random.default_rng(3)

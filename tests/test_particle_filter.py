@@ -16,8 +16,9 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hand.control.grasp import preset_grasp
-from drake_hand.estimation.commands import GraspData
+from drake_hand.hand.grasp import preset_grasp
+from drake_hand.experiments.bench import GraspData
+from drake_hand.experiments.wiring import add_estimator
 from drake_hand.estimation.particle_filter import ParticleFilterEstimator, make_estimator
 from drake_hand.scenario import load_scenario
 from drake_hand.station.brakes import StationSimulator
@@ -74,7 +75,7 @@ def test_converges_at_preset_grasp_station():
     b = DiagramBuilder()
     station = b.AddSystem(MakeHandStation(s))
     add_schedule(b, station, *approach_schedule(s))
-    est = make_estimator(s, builder=b, station=station)
+    est = add_estimator(b, s, station)
     sim = StationSimulator(b.Build(), s)
     sim.initialize()
     errors = []
@@ -183,8 +184,7 @@ def test_all_particles_penetrating_keeps_sensor_weights(grasp):
     est = ParticleFilterEstimator(load_scenario())
     st = est.initial_state()
     # Every particle inside the left pad: rejecting them all would discard the whole set.
-    est.hand_beams(q)
-    pad = (est._plant.EvalBodyPoseInWorld(est._pctx, est._tip_bodies[0]) @ est._pad_in_tip[0])[:2]
+    pad = est._sensor.hand_view(q).pad_centers[0]
     rng = np.random.default_rng(3)
     bad = dataclass_replace(st, particles=pad + rng.normal(0, 1e-3, (est.N, 2)))
     out = est.sensor_update(bad, q, data.readings(q, TRUTH, np.random.default_rng(0)),
@@ -268,7 +268,6 @@ def test_expected_readings_match_simulated_sensor(cone_deg):
     data = GraspData(s)
     q = preset_grasp(s)
     est = ParticleFilterEstimator(s, cone_half_angle_deg=cone_deg, cone_rays=19)
-    o, d, t_hand, _, _ = est.hand_beams(q)
-    z_exp = est.expected_readings(TRUTH[None, :2], o, d, t_hand)[0]
+    z_exp = est._sensor.expected_readings(TRUTH[None, :2], est._sensor.hand_view(q))[0]
     z_dev = data.readings(q, TRUTH, np.random.default_rng(0))  # integer-rounded
     np.testing.assert_allclose(z_exp, z_dev, atol=0.51)

@@ -16,7 +16,7 @@ SCENARIOS = sorted(p for p in DIAGRAMS.glob("*.yaml") if not p.name.startswith("
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)
 def test_every_scenario_builds_and_simulates(path):
-    from drake_hand.station.commands import run_sim
+    from drake_hand.experiments.open_loop import run_sim
 
     s = load_scenario(path)
     final = run_sim(s, 0.3, echo=lambda *a: None)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drake_hand.control.grasp import PAD_RADIUS, FingertipKinematics, preset_grasp
-from drake_hand.control.rollout import PlanarHandKinematics
+from drake_hand.hand.grasp import preset_grasp
+from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, PlanarHandKinematics
 from drake_hand.scenario import load_scenario
 
 

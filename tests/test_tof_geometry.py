@@ -12,7 +12,7 @@ from drake_hand.sensing.vl6180x import (
     readings_from_distances,
     tactile_truncate,
 )
-from drake_hand.station.plant import add_hand_plant, object_pose
+from drake_hand.hand.plant import add_hand_plant, object_pose
 from drake_hand.sensing.beams import BeamGeometry
 from drake_hand.sensing.tof_system import ToFSensorSystem
 

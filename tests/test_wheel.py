@@ -11,9 +11,9 @@ REPO = Path(__file__).resolve().parent.parent
 
 CHECK = """
 import sys
-from drake_hand.models import models_path
+from drake_hand.hand.models import models_path
 from drake_hand.scenario import load_scenario
-from drake_hand.station.plant import make_hand_plant
+from drake_hand.hand.plant import make_hand_plant
 root = models_path()
 assert str(root).startswith(sys.argv[1]), root
 s = load_scenario()  # the default scenario, shipped as package data

@@ -3,9 +3,9 @@
 Inputs:  joint_position_measured (6, rad), motor_position_measured (2, rad),
          object_pose_estimated (3: x, y, theta).
 Outputs: motor_position_command (2, rad), brake_command (6, 0/1),
-         diagnostics (DIAG_SIZE: see DIAG_* indices), predicted_object_displacement (2, m).
+         diagnostics (abstract, `ControllerDiagnostics`), predicted_object_displacement (2, m).
 
-Phases (diagnostics[DIAG_PHASE]):
+Phases (`ControllerDiagnostics.phase`):
   0 APPROACH: from all joints at zero, follow brake_sequence_to(preset_grasp(initial pose)),
     one joint per finger per stage (after 0.2 s; each stage lasts its motor move at the servos'
     profile velocity plus `stage_settle`; the timing of station/scripted.py).
@@ -13,7 +13,7 @@ Phases (diagnostics[DIAG_PHASE]):
     touches the object (kinematic check: measured joints + estimated object pose, pad_gaps), at
     most `close_timeout` s.
   2 MPPI: hybrid MPPI at controller.rate_hz; the time of the switch (first contact) is
-    diagnostics[DIAG_T_CONTACT] (-1 before).
+    `ControllerDiagnostics.t_contact` (-1 before).
 
 Every decision is a periodic unrestricted update at controller.rate_hz; ALL mutable controller
 state (phase, nominal sequences, current configuration, the executing plan, RNG counter, ...) is
@@ -37,22 +37,27 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_hand.control.grasp import (FingertipKinematics, brake_sequence_to,
-                                      motor_angles_for, pad_gaps, preset_grasp)
-from drake_hand.control.mppi import HybridMPPI, MPPIParams
+from drake_hand.control.mppi import HybridMPPI, MPPIParams, shift
 from drake_hand.control.rollout import BRAKE_CONFIGS, NUM_CONFIGS, RolloutEngine
+from drake_hand.hand.grasp import (brake_sequence_to, motor_angles_for, preset_grasp,
+                                   stage_durations)
+from drake_hand.hand.kinematics import FingertipKinematics, pad_gaps
 from drake_hand.scenario import Scenario
-from drake_hand.station.scripted import stage_durations
 
 PHASE_APPROACH, PHASE_CLOSE, PHASE_MPPI = 0, 1, 2
-DIAG_CONFIG = 0
-DIAG_COSTS = slice(1, 10)
-DIAG_DECISION_MS = 10
-DIAG_PHASE = 11
-DIAG_T_CONTACT = 12
-DIAG_GOAL_DISTANCE = 13  # from the estimated pose, m
-DIAG_STALLED = 14  # the stall rule's count (controller.stall_decisions)
-DIAG_SIZE = 15
+
+
+@dc.dataclass(frozen=True)
+class ControllerDiagnostics:
+    """What the controller reports on its `diagnostics` output (one abstract value)."""
+
+    phase: int = PHASE_APPROACH  # PHASE_APPROACH, PHASE_CLOSE or PHASE_MPPI
+    config: int = -1  # the executing brake configuration (BRAKE_CONFIGS index), -1 before MPPI
+    config_costs: tuple = (np.nan,) * NUM_CONFIGS  # the last decision's cost per configuration
+    decision_ms: float = 0.0  # wall time of the last MPPI decision, ms
+    t_contact: float = -1.0  # s, when MPPI took over (first contact); -1 before
+    goal_distance: float = np.nan  # m, from the estimated object position to the goal
+    stalled: int = 0  # the stall rule's count (controller.stall_decisions)
 
 
 @dc.dataclass
@@ -70,9 +75,9 @@ class ControllerState:
     predicted_dxy: np.ndarray = dc.field(default_factory=lambda: np.zeros(2))
     last_obj_xy: np.ndarray | None = None  # estimated object (x, y) at the last decision
     stalled: int = 0  # decisions in a row whose plan fell short of its predicted progress
-    diagnostics: np.ndarray = dc.field(default_factory=lambda: np.r_[-1.0, np.full(9, np.nan),
-                                                                     0.0, 0.0, -1.0, np.nan,
-                                                                     0.0])
+    config_costs: tuple = (np.nan,) * NUM_CONFIGS
+    decision_ms: float = 0.0
+    goal_distance: float = np.nan  # m, estimated, at the last update
 
 
 class HybridMPPIController(LeafSystem):
@@ -90,10 +95,9 @@ class HybridMPPIController(LeafSystem):
         c = scenario.controller
         self._period = 1.0 / c.rate_hz
         self._rollouts = rollouts or RolloutEngine(scenario, workers=workers)
-        self._owns_rollouts = rollouts is None
         self._params = MPPIParams.from_scenario(scenario)
         self._mppi = HybridMPPI(self._params, scenario.object.goal_xy)
-        self._step = self._rollouts.step_duration
+        self._step = c.horizon_step  # s, one horizon step
         self._steps_per_period = max(1, int(round(self._period / self._step)))
         self._seed = c.seed
         self._kin = FingertipKinematics.make(scenario)
@@ -119,8 +123,9 @@ class HybridMPPIController(LeafSystem):
                                      {self.time_ticket(), self.abstract_state_ticket(self._state)})
         self.DeclareVectorOutputPort("brake_command", 6, self._calc_brakes,
                                      {self.abstract_state_ticket(self._state)})
-        self.DeclareVectorOutputPort("diagnostics", DIAG_SIZE, self._calc_diag,
-                                     {self.abstract_state_ticket(self._state)})
+        self.DeclareAbstractOutputPort("diagnostics",
+                                       lambda: AbstractValue.Make(ControllerDiagnostics()),
+                                       self._calc_diag, {self.abstract_state_ticket(self._state)})
         self.DeclareVectorOutputPort("predicted_object_displacement", 2, self._calc_pred,
                                      {self.abstract_state_ticket(self._state)})
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, 0.0, self._update)
@@ -129,10 +134,6 @@ class HybridMPPIController(LeafSystem):
     @property
     def rollouts(self) -> RolloutEngine:
         return self._rollouts
-
-    def close(self) -> None:
-        if self._owns_rollouts:
-            self._rollouts.close()
 
     def get_state(self, context) -> ControllerState:
         return context.get_abstract_state(self._state).get_value()
@@ -148,7 +149,11 @@ class HybridMPPIController(LeafSystem):
         out.SetFromVector(self.get_state(context).brakes)
 
     def _calc_diag(self, context, out):
-        out.SetFromVector(self.get_state(context).diagnostics)
+        s = self.get_state(context)
+        out.set_value(ControllerDiagnostics(
+            phase=s.phase, config=s.config, config_costs=s.config_costs,
+            decision_ms=s.decision_ms, t_contact=s.t_contact, goal_distance=s.goal_distance,
+            stalled=s.stalled))
 
     def _calc_pred(self, context, out):
         out.SetFromVector(self.get_state(context).predicted_dxy)
@@ -157,7 +162,6 @@ class HybridMPPIController(LeafSystem):
     def _update(self, context, state):
         old = self.get_state(context)
         s = dc.replace(old)
-        s.diagnostics = old.diagnostics.copy()
         t = context.get_time()
         q = np.array(self._q_in.Eval(context))
         m = np.array(self._m_in.Eval(context))
@@ -168,10 +172,7 @@ class HybridMPPIController(LeafSystem):
             self._close_step(s, t, q, m, obj)
         if s.phase == PHASE_MPPI:
             self._mppi_step(s, t, q, m, obj)
-        s.diagnostics[DIAG_PHASE] = s.phase
-        s.diagnostics[DIAG_T_CONTACT] = s.t_contact
-        s.diagnostics[DIAG_GOAL_DISTANCE] = np.linalg.norm(
-            obj[:2] - np.asarray(self._scenario.object.goal_xy))
+        s.goal_distance = float(np.linalg.norm(obj[:2] - self._mppi.goal))
         state.get_mutable_abstract_state(self._state).set_value(s)
         return EventStatus.Succeeded()
 
@@ -193,7 +194,8 @@ class HybridMPPIController(LeafSystem):
         s.t_plan = t
 
     def _close_step(self, s: ControllerState, t, q, m, obj) -> None:
-        gaps = pad_gaps(self._scenario, q, obj[:2], kin=self._kin)
+        gaps = pad_gaps(self._kin.pad_centers(q), np.asarray(obj[:2]), obj[2],
+                        self._scenario.object.shape)
         touching = gaps <= self._tol
         if touching.all() or t - s.t_close >= self._close_timeout:
             s.phase = PHASE_MPPI
@@ -238,10 +240,8 @@ class HybridMPPIController(LeafSystem):
         s.nominals = self._mppi_shift(res.nominals)
         pred = res.predicted_xy[res.config, min(n, len(res.sequence)) - 1]
         s.predicted_dxy = (pred - obj[:2]) if np.all(np.isfinite(pred)) else np.zeros(2)
-        s.diagnostics[DIAG_CONFIG] = res.config
-        s.diagnostics[DIAG_COSTS] = res.config_costs
-        s.diagnostics[DIAG_DECISION_MS] = (time.perf_counter() - t0) * 1e3
-        s.diagnostics[DIAG_STALLED] = s.stalled
+        s.config_costs = tuple(float(c) for c in res.config_costs)
+        s.decision_ms = (time.perf_counter() - t0) * 1e3
 
     def _update_stall(self, s: ControllerState, obj_xy) -> bool:
         """The stall rule (scenario.controller.stall_decisions): counts decisions whose plan
@@ -263,8 +263,6 @@ class HybridMPPIController(LeafSystem):
         return False
 
     def _mppi_shift(self, nominals):
-        from drake_hand.control.mppi import shift
-
         return shift(nominals, self._steps_per_period)
 
 
@@ -274,7 +272,5 @@ def make_controller(scenario: Scenario, **kwargs) -> HybridMPPIController:
     return HybridMPPIController(scenario, **kwargs)
 
 
-__all__ = ["HybridMPPIController", "ControllerState", "make_controller", "PHASE_APPROACH",
-           "PHASE_CLOSE", "PHASE_MPPI", "DIAG_SIZE", "DIAG_CONFIG", "DIAG_COSTS",
-           "DIAG_DECISION_MS", "DIAG_PHASE", "DIAG_T_CONTACT", "DIAG_GOAL_DISTANCE", "DIAG_STALLED",
-           "NUM_CONFIGS"]
+__all__ = ["HybridMPPIController", "ControllerState", "ControllerDiagnostics", "make_controller",
+           "PHASE_APPROACH", "PHASE_CLOSE", "PHASE_MPPI", "NUM_CONFIGS"]

@@ -8,11 +8,9 @@ configuration over the whole horizon. Per configuration k there is a nominal mot
 and rolled out; the cost-weighted average per configuration, with weights
 exp(-(J - min J) / lambda) taken over that configuration's samples, becomes its new nominal.
 
-Configuration cost (decided here): the cost of rolling out the configuration's *averaged*
-sequence when the caller provides that rollout (`HybridMPPI.plan` does: 9 extra rollouts, ~3% of
-the budget) -- that is the sequence that would actually be executed; without it, the minimum
-sample cost of the configuration (`config_costs_from_samples`, which is what the average
-approaches for small lambda).
+Configuration cost: the minimum sample cost of the configuration (what the cost of its
+averaged sequence approaches for small lambda). Only the chosen configuration's averaged
+sequence is rolled out once more, for the object path it predicts (`PlanResult.predicted_xy`).
 
 Selection: first decision, the cheapest configuration; afterwards switch only when another
 configuration is at least `switch_threshold` (phi = 25%) cheaper than the current one, i.e.
@@ -32,24 +30,29 @@ import numpy as np
 NUM_CONFIGS = 9
 
 
-@dc.dataclass
+@dc.dataclass(frozen=True)
 class MPPIParams:
-    samples: int = 297
-    horizon: int = 10
-    lambda_: float = 0.1
-    c1: float = 0.1
-    c2: float = 200.0
-    switch_threshold: float = 0.25
-    noise_std: float = 0.02
-    random_walk: bool = True
-    ramp_samples: bool = True
-    max_step: float = np.inf  # rad per horizon step: the servos' profile velocity
-    lo: float = -0.5
-    hi: float = 12.0
-    num_configs: int = NUM_CONFIGS
+    """The decision's parameters; their values (and defaults) live in the scenario's
+    `controller` and `servo` sections (`from_scenario`)."""
+
+    samples: int  # rollouts per decision, split evenly over the configurations
+    horizon: int  # T, steps per sequence
+    lambda_: float  # MPPI temperature
+    c1: float  # cost per fingertip out of contact per step
+    c2: float  # cost per metre of final goal distance
+    switch_threshold: float  # phi: switch only to a configuration this much cheaper
+    noise_std: float  # rad, per-step motor noise of the samples
+    random_walk: bool  # the noise is a random walk over the horizon
+    ramp_samples: bool  # some samples are full-speed ramps (see sample_sequences)
+    max_step: float  # rad per horizon step: the servos' profile velocity (inf: unlimited)
+    lo: float  # rad, motor position limits
+    hi: float
+
+    num_configs = NUM_CONFIGS
 
     @staticmethod
     def from_scenario(scenario) -> "MPPIParams":
+        """From a `drake_hand.scenario.Scenario` (read by attribute; not imported here)."""
         c = scenario.controller
         lo, hi = scenario.servo.position_limits
         return MPPIParams(samples=c.samples, horizon=c.horizon, lambda_=c.lambda_, c1=c.c1,
@@ -207,14 +210,10 @@ class HybridMPPI:
         return np.tile(m, (self.p.num_configs, self.p.horizon, 1))
 
     def plan(self, nominals, current: int, rollout: RolloutFn, rng: np.random.Generator,
-             evaluate_averages: str = "chosen", start=None,
-             set_aside: bool = False) -> PlanResult:
-        """One decision. evaluate_averages: "all" rolls out every configuration's averaged
-        sequence and uses those costs as the configuration costs (9 extra rollouts); "chosen"
-        (default) uses the minimum sample cost per configuration and rolls out only the chosen
-        configuration's average (for its predicted object path); "none" skips that too.
-        `start` (2,): the motor command being executed, from which sequences are rate-limited.
-        set_aside: see select_configuration."""
+             start=None, set_aside: bool = False) -> PlanResult:
+        """One decision: `samples` rollouts, then one of the chosen configuration's averaged
+        sequence (its predicted object path). `start` (2,): the motor command being executed,
+        from which sequences are rate-limited. set_aside: see select_configuration."""
         p = self.p
         idx, acts = sample_sequences(nominals, p.per_config, p.noise_std, p.lo, p.hi, rng,
                                      p.random_walk,
@@ -227,14 +226,7 @@ class HybridMPPI:
         avg, jmin, _ = weighted_average(acts, costs, idx, p.num_configs, p.lambda_)
         avg = np.clip(avg, p.lo, p.hi)
         pred = np.full((p.num_configs, p.horizon, 2), np.nan)
-        if evaluate_averages == "all":
-            am, axy = rollout(np.arange(p.num_configs), avg)
-            cfg_costs = trajectory_cost(am, axy[:, -1], self.goal, p.c1, p.c2)
-            pred = axy
-        else:
-            cfg_costs = jmin
-        k = select_configuration(cfg_costs, current, p.switch_threshold, set_aside)
-        if evaluate_averages == "chosen":
-            _, axy = rollout(np.array([k]), avg[k:k + 1])
-            pred[k] = axy[0]
-        return PlanResult(k, avg[k].copy(), avg, cfg_costs, costs, pred)
+        k = select_configuration(jmin, current, p.switch_threshold, set_aside)
+        _, axy = rollout(np.array([k]), avg[k:k + 1])
+        pred[k] = axy[0]
+        return PlanResult(k, avg[k].copy(), avg, jmin, costs, pred)

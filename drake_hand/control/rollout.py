@@ -21,9 +21,9 @@ from pydrake.common import Parallelism
 from pydrake.systems.analysis import BatchEvalUniquePeriodicDiscreteUpdate
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hand.control.grasp import PAD_RADIUS, FingertipKinematics
-from drake_hand.scenario import Box, Scenario
-from drake_hand.station.plant import add_hand_plant, object_pose
+from drake_hand.hand.kinematics import PlanarHandKinematics, pad_gaps, yaw_from_quaternion
+from drake_hand.scenario import Scenario
+from drake_hand.hand.plant import add_hand_plant, object_pose
 
 NUM_CONFIGS = 9
 
@@ -40,71 +40,15 @@ def brake_configuration(k: int) -> np.ndarray:
 BRAKE_CONFIGS = np.array([brake_configuration(k) for k in range(NUM_CONFIGS)])
 
 
-class PlanarHandKinematics:
-    """Vectorized planar forward kinematics of the two pad centres (W frame x, y in m).
-
-    Read once from the plant at q = 0 (joint positions, axis signs, pad-centre offsets); every
-    finger joint turns about +z or -z, which is what models/hand.sdf has.
-    """
-
-    def __init__(self, scenario: Scenario):
-        kin = FingertipKinematics.make(scenario)
-        plant, ctx = kin.plant, kin.context
-        plant.SetPositions(ctx, np.zeros(plant.num_positions()))
-        from drake_hand.station.plant import JOINT_NAMES
-
-        joints = [plant.GetJointByName(n) for n in JOINT_NAMES]
-        self.J = np.array([j.frame_on_child().CalcPoseInWorld(ctx).translation()[:2]
-                           for j in joints]).reshape(2, 3, 2)
-        self.sign = np.array([np.sign(j.revolute_axis()[2]) for j in joints]).reshape(2, 3)
-        self.C0 = kin.pad_centers(np.zeros(6))  # (2, 2)
-
-    @staticmethod
-    def _rot(theta, v):
-        c, s = np.cos(theta), np.sin(theta)
-        return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], -1)
-
-    def pad_centers(self, q6) -> np.ndarray:
-        """q6 (..., 6) -> pad centres (..., 2, 2) [finger, xy]."""
-        q = np.asarray(q6, float).reshape(q6.shape[:-1] + (2, 3))
-        theta = np.cumsum(q * self.sign, axis=-1)  # (..., 2, 3)
-        J, C0 = self.J, self.C0
-        p1 = J[:, 0] + self._rot(theta[..., 0], J[:, 1] - J[:, 0])
-        p2 = p1 + self._rot(theta[..., 1], J[:, 2] - J[:, 1])
-        return p2 + self._rot(theta[..., 2], C0 - J[:, 2])
-
-
-def pad_gaps_batch(centers, obj_xy, obj_theta, shape) -> np.ndarray:
-    """Distance (m) from each pad's surface to the object's outline in the table plane.
-
-    centers (..., 2, 2), obj_xy (..., 2), obj_theta (...,) -> (..., 2); <= 0 is touching.
-    Round shapes are circles of their radius; a box is its footprint rectangle.
-    """
-    d = centers - obj_xy[..., None, :]
-    if isinstance(shape, Box):
-        c, s = np.cos(obj_theta)[..., None], np.sin(obj_theta)[..., None]
-        local = np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], -1)
-        half = np.array(shape.size[:2]) / 2
-        out = np.maximum(np.abs(local) - half, 0.0)
-        inside = np.min(half - np.abs(local), axis=-1)
-        dist = np.where(np.all(np.abs(local) <= half, axis=-1), -inside,
-                        np.linalg.norm(out, axis=-1))
-    else:
-        dist = np.linalg.norm(d, axis=-1) - shape.radius
-    return dist - PAD_RADIUS
-
-
 class RolloutEngine:
     """Runs batches of rollouts of the rollout Diagram (see the module docstring)."""
 
     def __init__(self, scenario: Scenario, workers: int | None = None,
-                 time_step: float | None = None, step_duration: float | None = None,
                  contact_tolerance: float = 0.001):
         c = scenario.controller
         self.scenario = scenario
-        self.time_step = float(c.rollout_time_step if time_step is None else time_step)
-        self.step_duration = float(c.horizon_step if step_duration is None else step_duration)
-        self.substeps = max(1, int(round(self.step_duration / self.time_step)))
+        self.time_step = float(c.rollout_time_step)
+        self.substeps = max(1, int(round(c.horizon_step / self.time_step)))
         self.workers = int(c.workers if workers is None else workers)
         self._parallel = Parallelism(self.workers)
         self.contact_tolerance = contact_tolerance
@@ -133,7 +77,6 @@ class RolloutEngine:
             self._contexts.append(ctx)
         self._scratch = self.diagram.CreateDefaultContext()
         self.kinematics = PlanarHandKinematics(scenario)
-        self.steps_taken = 0
 
     # ------------------------------------------------------------------ state
     def start_state(self, q6, motors, obj_xytheta) -> np.ndarray:
@@ -159,15 +102,13 @@ class RolloutEngine:
             q = X[self._obj_q: self._obj_q + 3]
             return q[:2].T.copy(), q[2].copy()
         q = X[self._obj_q: self._obj_q + 7]
-        w, x, y, z = q[0], q[1], q[2], q[3]
-        yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        return q[4:6].T.copy(), yaw
+        return q[4:6].T.copy(), yaw_from_quaternion(*q[:4])
 
     def tips_not_in_contact(self, X) -> np.ndarray:
         """X (nx, n) -> (n,) number of fingertips not touching the object (0..2)."""
         q6 = X[self.handles.joint_q_index].T
         xy, yaw = self.object_pose_from_states(X)
-        gaps = pad_gaps_batch(self.kinematics.pad_centers(q6), xy, yaw,
+        gaps = pad_gaps(self.kinematics.pad_centers(q6), xy, yaw,
                               self.scenario.object.shape)
         return np.sum(gaps > self.contact_tolerance, axis=-1)
 
@@ -192,8 +133,4 @@ class RolloutEngine:
                     parallelize=self._parallel)
                 miss[ix, t] = self.tips_not_in_contact(X)
                 xy[ix, t] = self.object_pose_from_states(X)[0]
-            self.steps_taken += len(ix) * T * self.substeps
         return miss, xy
-
-    def close(self) -> None:
-        """Nothing to release (kept so callers can treat engines uniformly)."""

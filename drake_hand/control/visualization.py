@@ -2,7 +2,7 @@
 
 A small sphere sits on every finger joint (at the measured angles): magenta where the joint is
 free (brake released), dark grey where it is braked. In the MPPI phase the free joints are the
-chosen configuration's (`diagnostics[DIAG_CONFIG]`, rollout.BRAKE_CONFIGS); before it they are
+chosen configuration's (`ControllerDiagnostics.config`, rollout.BRAKE_CONFIGS); before it they are
 the ones the controller's `brake_command` releases (when that input is connected; otherwise
 nothing is highlighted).
 
@@ -14,10 +14,14 @@ hand-only plant and 12 Meshcat messages.
 from __future__ import annotations
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.geometry import Rgba, Sphere
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 
+from drake_hand.control.controller import PHASE_MPPI, ControllerDiagnostics
+from drake_hand.control.rollout import BRAKE_CONFIGS
+from drake_hand.hand.plant import JOINT_NAMES, make_hand_plant
 from drake_hand.scenario import Scenario
 
 __all__ = ["ControllerVisualizer", "add_controller_visualization", "FREE_JOINT_RGBA",
@@ -28,16 +32,13 @@ BRAKED_JOINT_RGBA = Rgba(0.25, 0.25, 0.25, 0.9)
 
 
 class ControllerVisualizer(LeafSystem):
-    """Inputs `diagnostics` (controller.DIAG_SIZE), `joint_position_measured` (6) and the
+    """Inputs `diagnostics` (abstract `ControllerDiagnostics`), `joint_position_measured` (6) and the
     optional `brake_command` (6)."""
 
     def __init__(self, meshcat, scenario: Scenario, period: float = 1.0 / 15.0,
                  prefix: str = "/drake/controller", radius: float = 0.005,
                  z: float = 0.085):
         super().__init__()
-        from drake_hand.control.controller import DIAG_SIZE
-        from drake_hand.station.plant import JOINT_NAMES, make_hand_plant
-
         self._meshcat = meshcat
         self._prefix = prefix
         self._z = float(z)  # above the hand (plane z = 70 mm), so the top-down view shows them
@@ -46,7 +47,8 @@ class ControllerVisualizer(LeafSystem):
         self._plant_context = plant.CreateDefaultContext()  # scratch for FK only
         self._frames = [plant.GetJointByName(n).frame_on_child() for n in JOINT_NAMES]
         self._q_index = handles.joint_q_index
-        self.DeclareVectorInputPort("diagnostics", DIAG_SIZE)
+        self.DeclareAbstractInputPort("diagnostics",
+                                      AbstractValue.Make(ControllerDiagnostics()))
         self.DeclareVectorInputPort("joint_position_measured", 6)
         self.DeclareVectorInputPort("brake_command", 6)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._draw)
@@ -66,12 +68,9 @@ class ControllerVisualizer(LeafSystem):
 
     def free_joints(self, context) -> np.ndarray | None:
         """(6,) bool, True = free; None when unknown (approach without `brake_command`)."""
-        from drake_hand.control.controller import DIAG_CONFIG, DIAG_PHASE, PHASE_MPPI
-        from drake_hand.control.rollout import BRAKE_CONFIGS
-
         diag = self.get_input_port(0).Eval(context)
-        if int(round(diag[DIAG_PHASE])) == PHASE_MPPI:
-            k = int(round(diag[DIAG_CONFIG]))
+        if diag.phase == PHASE_MPPI:
+            k = diag.config
             if 0 <= k < len(BRAKE_CONFIGS):
                 return BRAKE_CONFIGS[k] < 0.5
         if self.get_input_port(2).HasValue(context):

@@ -25,6 +25,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_hand.hand.kinematics import yaw_from_quaternion
+from drake_hand.hand.plant import add_hand_plant, object_pose
 from drake_hand.scenario import Scenario
 
 __all__ = ["ObjectMotionModel"]
@@ -35,10 +39,6 @@ class ObjectMotionModel:
 
     def __init__(self, scenario: Scenario, time_step: float = 0.01,
                  still_threshold: float | None = None, subtract_null_drift: bool = True):
-        from pydrake.systems.framework import DiagramBuilder
-
-        from drake_hand.station.plant import add_hand_plant, object_pose
-
         self.scenario = scenario
         self.time_step = float(time_step)
         self.subtract_null_drift = subtract_null_drift
@@ -50,9 +50,10 @@ class ObjectMotionModel:
                                      finger_position_control=True)
         self.diagram = builder.Build()
         self.plant, self.handles = plant, h
+        # A simulation workspace: every rollout first resets its time, positions, velocities
+        # and input (`_start`), so no value carries from one call to the next.
         self.context = self.diagram.CreateDefaultContext()
         self.pc = plant.GetMyMutableContextFromRoot(self.context)
-        self._object_pose = object_pose
         self._desired = plant.get_desired_state_input_port(h.hand)
         # Desired-state layout of the hand instance: actuators in JointActuatorIndex order
         # (the two spools first, then the six finger position actuators), positions then
@@ -66,8 +67,6 @@ class ObjectMotionModel:
         self._obj_q = h.object_body.floating_positions_start()
         self.nq = plant.num_positions()
         self.nv = plant.num_velocities()
-        self.calls = 0
-        self.rollouts = 0
 
     def _start(self, q6, xytheta) -> None:
         p, pc, h = self.plant, self.pc, self.handles
@@ -77,13 +76,11 @@ class ObjectMotionModel:
         for j, v in zip(h.joints, q6):
             j.set_angle(pc, float(v))
         x, y, th = (list(xytheta) + [0.0])[:3]
-        p.SetFreeBodyPose(pc, h.object_body, self._object_pose(self.scenario, (x, y), th))
+        p.SetFreeBodyPose(pc, h.object_body, object_pose(self.scenario, (x, y), th))
 
     def _object_xytheta(self) -> np.ndarray:
         q = self.plant.GetPositions(self.pc)[self._obj_q: self._obj_q + 7]
-        w, x, y, z = q[:4]
-        th = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        return np.array([q[4], q[5], th])
+        return np.array([q[4], q[5], yaw_from_quaternion(*q[:4])])
 
     def _rollout(self, q_prev, q_now, xytheta, duration) -> np.ndarray:
         p, pc = self.plant, self.pc
@@ -99,14 +96,12 @@ class ObjectMotionModel:
             self._desired.FixValue(pc, u)
             nxt = p.EvalUniquePeriodicDiscreteUpdate(pc)
             pc.SetDiscreteState(nxt.value())
-        self.rollouts += 1
         d = self._object_xytheta() - start
         d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
         return d
 
     def displacement(self, q_prev, q_now, xytheta, duration: float) -> np.ndarray:
         """Expected object motion (dx, dy [m], dtheta [rad]) for joints q_prev -> q_now."""
-        self.calls += 1
         q_prev = np.asarray(q_prev, float)
         q_now = np.asarray(q_now, float)
         if not (np.all(np.isfinite(q_prev)) and np.all(np.isfinite(q_now))):

@@ -42,7 +42,6 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_hand.control.grasp import PAD_RADIUS, FingertipKinematics, planar_radius
 from drake_hand.estimation.pf_core import (
     beam_log_likelihood,
     effective_sample_size,
@@ -51,10 +50,10 @@ from drake_hand.estimation.pf_core import (
     validate_readings,
     weighted_mean_cov,
 )
-from drake_hand.geometry.raycast import cast, ray_box, ray_cylinder
-from drake_hand.models import object_half_height
+from drake_hand.estimation.motion_model import ObjectMotionModel
+from drake_hand.estimation.sensor_model import PENETRATION_TOLERANCE, BeamSensorModel
+from drake_hand.hand.kinematics import planar_radius
 from drake_hand.scenario import Scenario
-from drake_hand.sensing.beams import BeamGeometry, cast_beams, object_target
 
 __all__ = ["ParticleFilterEstimator", "PFState", "make_estimator", "ESTIMATOR_NAME",
            "PENETRATION_TOLERANCE"]
@@ -64,10 +63,6 @@ log = logging.getLogger(__name__)
 ESTIMATOR_NAME = "estimator"
 NUM_JOINTS = 6
 NUM_BEAMS = 8
-# A particle "penetrates" when its footprint overlaps a pad or link by more than this (m). The
-# PDMS pads are compliant and the preset grasp squeezes by 2 mm, so a true pose overlaps the
-# rigid pad model by a few mm.
-PENETRATION_TOLERANCE = 0.004
 
 
 @dc.dataclass(frozen=True)
@@ -102,8 +97,6 @@ class ParticleFilterEstimator(LeafSystem):
                  update_offset: float = 1e-3, initial_pose=None,
                  cone_half_angle_deg: float | None = None, cone_rays: int | None = None):
         super().__init__()
-        from drake_hand.station.plant import make_hand_plant
-
         cfg = scenario.estimator
         self._scenario = scenario
         self._cfg = cfg
@@ -116,61 +109,20 @@ class ParticleFilterEstimator(LeafSystem):
         self._initial_pose = np.array(
             list(obj.initial_xy) + [obj.initial_theta] if initial_pose is None else initial_pose,
             float)
-        self._z_obj = object_half_height(obj.shape)
         self._radius = planar_radius(obj.shape)
         self._init_std = np.asarray(cfg.initial_std, float)[: self.D]
         self._motion_std = np.asarray(cfg.motion_noise_std, float)[: self.D]
         self._rough_std = (np.zeros(3) if roughening_std is None
                            else np.broadcast_to(np.asarray(roughening_std, float), (3,)))[: self.D]
-        tof = scenario.tof
         # Beam model: infinitesimal beams (the paper's) unless a cone is asked for, here or in
-        # the scenario (`estimator.cone_half_angle_deg` / `cone_rays`, if the schema has them).
-        if cone_half_angle_deg is None:
-            cone_half_angle_deg = getattr(cfg, "cone_half_angle_deg", 0.0)
-        if cone_rays is None:
-            cone_rays = getattr(cfg, "cone_rays", tof.cone_rays)
-        self._cone = float(np.deg2rad(cone_half_angle_deg))
-        self._cone_rays = int(cone_rays)
-        self._use_cone = self._cone > 0 and self._cone_rays > 1
-        self._min_range = float(tof.min_range_mm)
-        self._no_target_beyond = float(min(tof.no_target_beyond_mm, tof.max_range_mm))
-
-        # Private hand + table plant (no object) for the beams' forward kinematics.
-        plant, sg, h, diagram = make_hand_plant(scenario, with_object=False, with_table=True)
-        self._plant, self._hand_diagram, self._h = plant, diagram, h
-        self._pctx = plant.CreateDefaultContext()  # scratch (overwritten per call)
-        self._beams = BeamGeometry.from_plant(plant, sg, h)
-        self._obj_target = object_target(obj.shape)
-        # Penetration model: pads (module-arc centres on the tips) and the finger link boxes.
-        kin = FingertipKinematics.make(scenario)
-        self._tip_bodies = [plant.GetBodyByName(f"{s}_tip", h.hand) for s in ("left", "right")]
-        self._pad_in_tip = kin.pad_center_in_tip
-        self._link_idx, self._link_half = [], []
-        for k, t in enumerate(self._beams.targets):
-            body = plant.get_body(self._beams.target_bodies[k])
-            if (t.kind == "box" and body.model_instance() == h.hand
-                    and "spool" not in body.name()):
-                self._link_idx.append(k)
-                self._link_half.append(0.5 * np.array(t.dims[:2]))
-        # Hand-geometry casting batched by kind (one ray_box / ray_cylinder call each).
-        kinds = np.array([t.kind for t in self._beams.targets])
-        groups = np.array([t.group for t in self._beams.targets])
-        self._box_idx = np.flatnonzero(kinds == "box")
-        self._cyl_idx = np.flatnonzero(kinds == "cylinder")
-        self._other_idx = np.flatnonzero((kinds != "box") & (kinds != "cylinder"))
-        dims = [t.dims for t in self._beams.targets]
-        self._box_size = np.array([dims[k] for k in self._box_idx]).reshape(-1, 3).T[:, :, None]
-        cyl = np.array([dims[k] for k in self._cyl_idx]).reshape(-1, 2)
-        self._cyl_r, self._cyl_l = cyl[:, 0:1], cyl[:, 1:2]
-        # (K, 8) True where target k is the beam's own fingertip (ignored, as in the sensor).
-        self._excluded = groups[:, None] == self._beams.sensor_groups[None, :]
-        self._link_idx = np.array(self._link_idx, int)
-        self._link_half = np.array(self._link_half).reshape(-1, 2)
+        # the scenario (`estimator.cone_half_angle_deg` / `cone_rays`).
+        self._sensor = BeamSensorModel(
+            scenario, self.D, self._initial_pose[2],
+            cfg.cone_half_angle_deg if cone_half_angle_deg is None else cone_half_angle_deg,
+            cfg.cone_rays if cone_rays is None else cone_rays)
 
         self._motion = motion_model
         if self._motion is None and self.mode != "fiducial":
-            from drake_hand.estimation.motion_model import ObjectMotionModel
-
             self._motion = ObjectMotionModel(scenario)
 
         # Ports.
@@ -209,89 +161,6 @@ class ParticleFilterEstimator(LeafSystem):
         return PFState(particles=particles, log_w=log_w, mean=mean, cov=cov, reinits=reinits,
                        ess=float(self.N), **kw)
 
-    def hand_beams(self, q6):
-        """(origins (8,3), directions (8,3), hand-geometry hit distance (8,) m) at joints q6."""
-        p, ctx = self._plant, self._pctx
-        q = p.GetPositions(ctx)
-        q[self._h.joint_q_index] = q6
-        p.SetPositions(ctx, q)
-        o, d = self._beams.rays_from_plant(p, ctx)
-        R, pos = self._beams.target_poses_from_plant(p, ctx)
-        if self._use_cone:
-            t_hand, _ = cast_beams(o, d, self._beams.targets, R, pos, self._beams.sensor_groups,
-                                   self._cone, self._cone_rays)
-        else:
-            t_hand = self._cast_hand(o, d, R, pos)
-        return o, d, t_hand, R, pos
-
-    def _cast_hand(self, o, d, R, pos) -> np.ndarray:
-        """Nearest hand/table hit (8,) [m]: `cast`'s result, batched by primitive kind."""
-        t = np.full((len(self._beams.targets), o.shape[0]), np.inf)
-        if len(self._box_idx):
-            b = self._box_idx
-            t[b] = ray_box(o[None], d[None], R[b][:, None], pos[b][:, None], self._box_size)
-        if len(self._cyl_idx):
-            c = self._cyl_idx
-            t[c] = ray_cylinder(o[None], d[None], R[c][:, None], pos[c][:, None],
-                                self._cyl_r, self._cyl_l)
-        for k in self._other_idx:
-            t[k] = cast(o, d, [self._beams.targets[k]], [R[k]], [pos[k]])
-        t[self._excluded] = np.inf
-        return t.min(axis=0)
-
-    def expected_readings(self, particles, o, d, t_hand) -> np.ndarray:
-        """z* (N, 8) [mm] for particles (N, D), as the VL6180X would report them (no noise)."""
-        n = particles.shape[0]
-        p = np.empty((n, 1, 3))
-        p[:, 0, 0] = particles[:, 0]
-        p[:, 0, 1] = particles[:, 1]
-        p[:, 0, 2] = self._z_obj
-        if self._obj_target.kind == "box":
-            th = particles[:, 2] if self.D == 3 else np.full(n, self._initial_pose[2])
-            c, s = np.cos(th), np.sin(th)
-            R = np.zeros((n, 1, 3, 3))
-            R[:, 0, 0, 0] = c
-            R[:, 0, 0, 1] = -s
-            R[:, 0, 1, 0] = s
-            R[:, 0, 1, 1] = c
-            R[:, 0, 2, 2] = 1.0
-        else:  # rotationally symmetric about z: yaw does not change the hits
-            R = np.eye(3)[None, None]
-        if self._use_cone:  # the sensor's conic field of view: nearest hit of the cone's rays
-            t, _ = cast_beams(o[None], d[None], [self._obj_target], [R[..., None, :, :]],
-                              [p[..., None, :]], np.full(o.shape[0], -999), self._cone,
-                              self._cone_rays)
-        else:
-            t = cast(o[None], d[None], [self._obj_target], [R], [p])
-        np.minimum(t, t_hand, out=t)
-        z = t * 1000.0
-        z[~(z <= self._no_target_beyond)] = self._cfg.z_max_mm
-        np.maximum(z, self._min_range, out=z)
-        return z
-
-    def penetrating(self, particles, R, pos) -> np.ndarray:
-        """(N,) bool: the particle's footprint overlaps a pad or finger link (planar check)."""
-        xy = particles[:, :2]
-        tol = PENETRATION_TOLERANCE
-        bad = np.zeros(xy.shape[0], bool)
-        p, ctx = self._plant, self._pctx
-        r_pad = self._radius + PAD_RADIUS - tol
-        for body, c_tip in zip(self._tip_bodies, self._pad_in_tip):
-            c = (p.EvalBodyPoseInWorld(ctx, body) @ c_tip)[:2]
-            dx = xy[:, 0] - c[0]
-            dy = xy[:, 1] - c[1]
-            bad |= dx * dx + dy * dy < r_pad * r_pad
-        r_link = self._radius - tol
-        if r_link > 0:
-            for k, half in zip(self._link_idx, self._link_half):
-                Rk = R[k][:2, :2]
-                w = xy - pos[k][:2]
-                u = np.abs(w @ Rk)  # coordinates in the box frame
-                ex = np.maximum(u[:, 0] - half[0], 0.0)
-                ey = np.maximum(u[:, 1] - half[1], 0.0)
-                bad |= ex * ex + ey * ey < r_link * r_link
-        return bad
-
     def _moments(self, particles, w):
         mean, cov = weighted_mean_cov(particles, w)
         m3 = np.array([mean[0], mean[1], mean[2] if self.D == 3 else self._initial_pose[2]])
@@ -309,8 +178,8 @@ class ParticleFilterEstimator(LeafSystem):
         if not np.all(np.isfinite(q6)):
             log.warning("estimator: non-finite joint measurement %s; skipping the update", q6)
             return dc.replace(s, particles=particles, log_w=log_w, rejected=s.rejected + n_rej)
-        o, d, t_hand, R, pos = self.hand_beams(q6)
-        z_exp = self.expected_readings(particles, o, d, t_hand)
+        view = self._sensor.hand_view(q6)
+        z_exp = self._sensor.expected_readings(particles, view)
         if self.mode == "tactile":
             z = tactile_truncate(z, cfg.d_tact_max_mm)
             z_exp = tactile_truncate(z_exp, cfg.d_tact_max_mm)
@@ -318,7 +187,7 @@ class ParticleFilterEstimator(LeafSystem):
                                                 cfg.z_max_mm, valid_mask=valid)
         n_pen = 0
         if cfg.reject_penetrating:
-            pen = self.penetrating(particles, R, pos)
+            pen = self._sensor.penetrating(particles, view)
             n_pen = int(np.count_nonzero(pen))
             # When every hypothesis overlaps a finger, the particles lag the fingers (the motion
             # model under-predicted a push): keep the sensor weights for this step instead of
@@ -430,30 +299,9 @@ class ParticleFilterEstimator(LeafSystem):
         output.SetFromVector([self.get_state(context).ess])
 
 
-def make_estimator(scenario: Scenario, meshcat=None, *, builder=None, station=None,
-                   **kwargs) -> ParticleFilterEstimator:
-    """Makes the estimator (named "estimator").
-
-    With `builder`, it is added to it; with `station` too, its inputs are connected to the
-    station's `hand.joint_position_measured` / `hand.tof_range_measured` (and, in fiducial mode,
-    `sim.object_pose`); with `meshcat` (and a builder), the estimate and particles are drawn
-    (visualization.py). `predicted_object_displacement` is left for the caller to connect.
-    """
+def make_estimator(scenario: Scenario, **kwargs) -> ParticleFilterEstimator:
+    """The estimator for a scenario, named "estimator" (its inputs are the caller's to connect;
+    `drake_hand.experiments.wiring` does it for the trial)."""
     est = ParticleFilterEstimator(scenario, **kwargs)
     est.set_name(ESTIMATOR_NAME)
-    if builder is None:
-        return est
-    builder.AddSystem(est)
-    if station is not None:
-        builder.Connect(station.GetOutputPort("hand.joint_position_measured"),
-                        est.GetInputPort("joint_position_measured"))
-        builder.Connect(station.GetOutputPort("hand.tof_range_measured"),
-                        est.GetInputPort("tof_range_measured"))
-        if scenario.estimator.sensing == "fiducial" and station.HasOutputPort("sim.object_pose"):
-            builder.Connect(station.GetOutputPort("sim.object_pose"),
-                            est.GetInputPort("object_pose_true"))
-    if meshcat is not None:
-        from drake_hand.estimation.visualization import add_estimator_visualization
-
-        add_estimator_visualization(builder, est, meshcat, scenario)
     return est

@@ -15,7 +15,9 @@ import time
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_hand.control.controller import PHASE_MPPI
 from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
+from drake_hand.experiments.wiring import add_trial_systems
 from drake_hand.scenario import Scenario
 from drake_hand.station.brakes import StationSimulator
 from drake_hand.station.station import MakeHandStation
@@ -45,45 +47,11 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
     estimator's (estimate blue, particles orange: "estimator_visualizer") and the controller's
     (free joints magenta: "controller_visualizer") are drawn, all animated in recordings.
     """
-    from drake_hand.control.controller import make_controller
-    from drake_hand.estimation.particle_filter import make_estimator
-
-    if hardware and scenario.estimator.sensing == "fiducial":
-        raise ValueError("estimator.sensing = 'fiducial' needs ground truth, which only "
-                         "the simulated station has (use proximity or tactile on hardware)")
     builder = DiagramBuilder()
     station = builder.AddSystem(
         MakeHandStation(scenario, meshcat=meshcat, hardware=hardware, lcm=lcm))
-    estimator = builder.AddNamedSystem("estimator", make_estimator(scenario))
-    controller = builder.AddNamedSystem("controller", make_controller(scenario))
-
-    joints = station.GetOutputPort("hand.joint_position_measured")
-    builder.Connect(joints, estimator.GetInputPort("joint_position_measured"))
-    builder.Connect(station.GetOutputPort("hand.tof_range_measured"),
-                    estimator.GetInputPort("tof_range_measured"))
-    builder.Connect(joints, controller.GetInputPort("joint_position_measured"))
-    builder.Connect(station.GetOutputPort("hand.motor_position_measured"),
-                    controller.GetInputPort("motor_position_measured"))
-    builder.Connect(estimator.GetOutputPort("object_pose_estimated"),
-                    controller.GetInputPort("object_pose_estimated"))
-    if scenario.estimator.motion_model == "controller":
-        builder.Connect(controller.GetOutputPort("predicted_object_displacement"),
-                        estimator.GetInputPort("predicted_object_displacement"))
-    builder.Connect(controller.GetOutputPort("motor_position_command"),
-                    station.GetInputPort("hand.motor_position_command"))
-    builder.Connect(controller.GetOutputPort("brake_command"),
-                    station.GetInputPort("hand.brake_command"))
-    if scenario.estimator.sensing == "fiducial":
-        builder.Connect(station.GetOutputPort("sim.object_pose"),
-                        estimator.GetInputPort("object_pose_true"))
-
-    if meshcat is not None:
-        # make_estimator(meshcat=...) only draws when given the builder: add the layers here.
-        from drake_hand.control.visualization import add_controller_visualization
-        from drake_hand.estimation.visualization import add_estimator_visualization
-
-        add_estimator_visualization(builder, estimator, meshcat, scenario)
-        add_controller_visualization(builder, controller, station, meshcat, scenario)
+    systems = add_trial_systems(builder, scenario, station, meshcat=meshcat)
+    estimator, controller = systems.estimator, systems.controller
 
     for i in range(station.num_output_ports()):
         port = station.get_output_port(i)
@@ -101,9 +69,6 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
               max_time: float | None = None) -> dict:
     """Runs the paper's task once in simulation; returns the metrics and the time series."""
-    from drake_hand.control.controller import (DIAG_CONFIG, DIAG_DECISION_MS, DIAG_PHASE,
-                                               DIAG_T_CONTACT, PHASE_MPPI)
-
     scenario = _seeded(scenario, seed)
     parts = build_trial_diagram(scenario, meshcat=meshcat)
     sim = StationSimulator(parts.diagram, scenario)
@@ -133,11 +98,11 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
         est = ports["estimator.object_pose_estimated"].Eval(root)
         cov = np.asarray(ports["estimator.object_pose_covariance"].Eval(root)).reshape(3, 3)
         diag = ports["controller.diagnostics"].Eval(root)
-        phase = int(diag[DIAG_PHASE])
-        if first_contact is None and diag[DIAG_T_CONTACT] >= 0:
-            first_contact = float(diag[DIAG_T_CONTACT])
+        phase = diag.phase
+        if first_contact is None and diag.t_contact >= 0:
+            first_contact = float(diag.t_contact)
         series.append(t, truth[:2], est[:2], np.sqrt(np.maximum(np.diag(cov)[:2], 0)),
-                      phase == PHASE_MPPI, diag[DIAG_CONFIG], diag[DIAG_DECISION_MS])
+                      phase == PHASE_MPPI, diag.config, diag.decision_ms)
         horiz, planar = goal_errors(truth[:2], goal, task.success_axis)
         err_mm = np.linalg.norm(np.asarray(est[:2]) - truth[:2]) * 1e3
         if bar is not None:

@@ -69,7 +69,7 @@ class HardwareConfig:
     status_channel: str = "HAND_STATUS"
     command_channel: str = "HAND_COMMAND"
     status_rate: float = 30.0  # Hz
-    # Hardware interface (drake_hand.hardware.interface): a status older than this is stale, s;
+    # Hardware interface (drake_hand.station.hardware_interface): a status older than this is stale, s;
     # while stale the interface holds the motors at their last measured positions, brakes on.
     status_max_age: float = 0.2
 

@@ -16,7 +16,8 @@ import numpy as np
 from pydrake.geometry import Role
 
 from drake_hand.geometry.raycast import BeamTarget, cast, cone_directions, shape_to_target
-from drake_hand.station.plant import HandHandles
+from drake_hand.hand.models import object_geometry
+from drake_hand.hand.plant import HandHandles
 
 
 @dc.dataclass
@@ -66,28 +67,20 @@ class BeamGeometry:
              for fid, X_BS in zip(self.sensor_body_frame_ids, self.X_BS)]
         return _rays(X)
 
-    def target_poses_from_query(self, query_object, mask=None):
-        """(R (K,3,3), p (K,3)) of the targets (optionally a boolean subset) from SceneGraph."""
-        idx = self._indices(mask)
-        X = [query_object.GetPoseInWorld(self.geometry_ids[k]) for k in idx]
-        return _stack(X)
+    def target_poses_from_query(self, query_object):
+        """(R (K,3,3), p (K,3)) of the targets in W, from SceneGraph."""
+        return _stack([query_object.GetPoseInWorld(g) for g in self.geometry_ids])
 
     def rays_from_plant(self, plant, plant_context):
+        """Beam origins (8,3) and unit directions (8,3) in W, from the plant's kinematics."""
         X = [plant.EvalBodyPoseInWorld(plant_context, plant.get_body(b)) @ X_BS
              for b, X_BS in zip(self.sensor_bodies, self.X_BS)]
         return _rays(X)
 
-    def target_poses_from_plant(self, plant, plant_context, mask=None):
-        idx = self._indices(mask)
-        X = [plant.EvalBodyPoseInWorld(plant_context, plant.get_body(self.target_bodies[k]))
-             @ self.X_BG[k] for k in idx]
-        return _stack(X)
-
-    def _indices(self, mask):
-        return range(len(self.targets)) if mask is None else np.flatnonzero(mask)
-
-    def subset(self, mask) -> list:
-        return [self.targets[k] for k in self._indices(mask)]
+    def target_poses_from_plant(self, plant, plant_context):
+        """(R (K,3,3), p (K,3)) of the targets in W, from the plant's kinematics."""
+        return _stack([plant.EvalBodyPoseInWorld(plant_context, plant.get_body(b)) @ X_BG
+                       for b, X_BG in zip(self.target_bodies, self.X_BG)])
 
 
 def _rays(X_WS):
@@ -125,6 +118,4 @@ def cast_beams(o, d, targets, R, p, exclude_group, cone_half_angle: float = 0.0,
 
 def object_target(shape) -> BeamTarget:
     """The BeamTarget of a scenario object shape (for casting at hypothesised poses)."""
-    from drake_hand.models import object_geometry
-
     return shape_to_target(object_geometry(shape), group=-1)

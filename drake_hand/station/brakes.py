@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from drake_hand.station.plant import JOINT_NAMES
+from drake_hand.hand.plant import JOINT_NAMES
 from drake_hand.station.station import STATION_NAME, station_plant
 
 

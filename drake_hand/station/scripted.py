@@ -7,8 +7,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_hand.control.grasp import brake_sequence_to, preset_grasp
+from drake_hand.hand.grasp import brake_sequence_to, preset_grasp, stage_durations
 from drake_hand.scenario import Scenario
+from drake_hand.station.station import connect_commands
 
 
 def schedule_source(times, values) -> TrajectorySource:
@@ -22,19 +23,6 @@ def schedule_source(times, values) -> TrajectorySource:
         times = np.append(times, times[-1] + 1.0)
         values = np.hstack([values, values[:, -1:]])
     return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, values))
-
-
-def stage_durations(scenario: Scenario, steps, settle: float = 0.4) -> list[float]:
-    """How long each brake-sequence stage takes: its largest motor move at the servos'
-    profile velocity, plus `settle` s."""
-    v = scenario.servo.profile_velocity
-    prev = np.zeros(2)
-    out = []
-    for m, _ in steps:
-        move = float(np.max(np.abs(np.asarray(m) - prev)))
-        out.append((move / v if v > 0 else 0.0) + settle)
-        prev = np.asarray(m)
-    return out
 
 
 def approach_schedule(scenario: Scenario, start: float = 0.2):
@@ -60,6 +48,5 @@ def add_schedule(builder: DiagramBuilder, station, times, motors, brakes):
     """Connects ZOH sources for the schedule to the station's `hand.*` inputs."""
     m = builder.AddNamedSystem("scripted_motor_command", schedule_source(times, motors))
     b = builder.AddNamedSystem("scripted_brake_command", schedule_source(times, brakes))
-    builder.Connect(m.get_output_port(), station.GetInputPort("hand.motor_position_command"))
-    builder.Connect(b.get_output_port(), station.GetInputPort("hand.brake_command"))
+    connect_commands(builder, station, m.get_output_port(), b.get_output_port())
     return m, b

@@ -16,13 +16,15 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import MatrixGain, PassThrough
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, PassThrough
 
 from drake_hand.scenario import Scenario, ServoConfig
 from drake_hand.sensing.beams import BeamGeometry
 from drake_hand.sensing.encoders import QuantizedPositionSampler
 from drake_hand.sensing.tof_system import ToFSensorSystem
-from drake_hand.station.plant import add_hand_plant
+from drake_hand.station.hardware_interface import MakeHardwareInterface
+from drake_hand.hand.kinematics import yaw_from_quaternion
+from drake_hand.hand.plant import add_hand_plant
 
 STATION_NAME = "hand_station"
 
@@ -88,21 +90,22 @@ class ObjectPoseOutput(LeafSystem):
 
     def _calc(self, context, output):
         q = self.get_input_port(0).Eval(context)[self._q]  # [qw qx qy qz x y z]
-        w, x, y, z = q[:4]
-        theta = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        output.SetFromVector([q[4], q[5], theta])
+        output.SetFromVector([q[4], q[5], yaw_from_quaternion(*q[:4])])
 
 
-def MakeHandStation(scenario: Scenario, meshcat=None, hardware: bool = False, lcm=None):
+def MakeHandStation(scenario: Scenario, meshcat=None, hardware: bool = False, lcm=None,
+                    hardware_config=None):
     """The hand station Diagram (simulated, or the LCM interface to the real hand).
 
     hardware=True returns the interface to the driver process (drake_hand.hardware), with the
-    same `hand.*` ports and no `sim.*` ports; `lcm` is the DrakeLcm to use.
+    same `hand.*` ports and no `sim.*` ports; `lcm` is the DrakeLcm to use and
+    `hardware_config` the driver's settings (default: diagrams/hardware_config.yaml).
     """
     if hardware:
-        from drake_hand.hardware.interface import MakeHardwareInterface
-
-        return MakeHardwareInterface(scenario, meshcat=meshcat, lcm=lcm)
+        diagram = MakeHardwareInterface(scenario, meshcat=meshcat, lcm=lcm,
+                                        hardware_config=hardware_config)
+        diagram.set_name(STATION_NAME)
+        return diagram
     builder = DiagramBuilder()
     plant, scene_graph, handles = add_hand_plant(builder, scenario)
     plant.set_name("plant")
@@ -163,3 +166,21 @@ def MakeHandStation(scenario: Scenario, meshcat=None, hardware: bool = False, lc
 def station_plant(station):
     """The MultibodyPlant inside a simulated station (None for the hardware interface)."""
     return station.GetSubsystemByName("plant") if station.HasSubsystemNamed("plant") else None
+
+
+def connect_commands(builder, station, motor_position_command, brake_command) -> None:
+    """Connects two output ports (2 motor goals, rad; 6 brakes, 1 = engaged) to the station's
+    `hand.motor_position_command` and `hand.brake_command` inputs."""
+    builder.Connect(motor_position_command, station.GetInputPort("hand.motor_position_command"))
+    builder.Connect(brake_command, station.GetInputPort("hand.brake_command"))
+
+
+def add_constant_commands(builder, station, motors=(0.0, 0.0), brakes=(1.0,) * 6):
+    """Constant sources ("motor_command_source", "brake_command_source") on the station's
+    command inputs; returns them (their values can be changed in a context)."""
+    m = builder.AddNamedSystem("motor_command_source",
+                               ConstantVectorSource(np.asarray(motors, float)))
+    b = builder.AddNamedSystem("brake_command_source",
+                               ConstantVectorSource(np.asarray(brakes, float)))
+    connect_commands(builder, station, m.get_output_port(), b.get_output_port())
+    return m, b

@@ -16,9 +16,11 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem
 
-from drake_hand.models import object_geometry, object_half_height
+from drake_hand.hand.models import object_geometry, object_half_height
+from drake_hand.hand.plant import add_hand_plant
+from drake_hand.sensing.beams import BeamGeometry
 from drake_hand.scenario import Scenario
 
 GOAL_RGBA = Rgba(0.9, 0.1, 0.1, 0.45)
@@ -100,3 +102,64 @@ def add_station_visualization(builder, plant, scene_graph, tof, meshcat: Meshcat
     builder.Connect(tof.GetOutputPort("beam_hits"), beams.get_input_port(1))
     draw_goal(meshcat, scenario)
     top_down_camera(meshcat)
+
+
+class MeasuredHandVisualizer(LeafSystem):
+    """Draws the hand at the measured joint / motor angles and the measured ToF beams in Meshcat.
+
+    Inputs ``joint_position_measured`` (6), ``motor_position_measured`` (2),
+    ``tof_range_measured`` (8, mm; 255 = no target -> no beam). Owns a separate hand-only
+    plant + MeshcatVisualizer + BeamVisualizer Diagram that it poses and force-publishes at
+    ``period`` (no physics is simulated), with the Diagram's time, so recordings animate it.
+    """
+
+    def __init__(self, scenario, meshcat, period: float = 1 / 30, prefix: str = "measured"):
+        super().__init__()
+        b = DiagramBuilder()
+        plant, sg, handles = add_hand_plant(b, scenario, with_object=False)
+        MeshcatVisualizer.AddToBuilder(b, sg, meshcat, MeshcatVisualizerParams(
+            role=Role.kIllustration, prefix=f"{prefix}/visual"))
+        beams = b.AddNamedSystem("beam_visualizer",
+                                 BeamVisualizer(meshcat, prefix=f"/drake/{prefix}/tof"))
+        self._display = b.Build()
+        self._ctx = self._display.CreateDefaultContext()
+        self._plant, self._handles = plant, handles
+        self._plant_ctx = plant.GetMyMutableContextFromRoot(self._ctx)
+        self._beams = beams
+        self._beam_ctx = beams.GetMyMutableContextFromRoot(self._ctx)
+        self._geometry = BeamGeometry.from_plant(plant, sg, handles)
+        self.DeclareVectorInputPort("joint_position_measured", 6)
+        self.DeclareVectorInputPort("motor_position_measured", 2)
+        self.DeclareVectorInputPort("tof_range_measured", 8)
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._draw)
+        self.DeclareForcedPublishEvent(self._draw)
+
+    def _draw(self, context):
+        q = self.get_input_port(0).Eval(context)
+        m = self.get_input_port(1).Eval(context)
+        r = np.asarray(self.get_input_port(2).Eval(context), float)
+        for joint, v in zip(self._handles.joints, q):
+            joint.set_angle(self._plant_ctx, float(v))
+        for joint, v in zip(self._handles.motors, m):
+            joint.set_angle(self._plant_ctx, float(v))
+        o, d = self._geometry.rays_from_plant(self._plant, self._plant_ctx)
+        length = np.where((r < 255) & np.isfinite(r), r, 0.0) / 1000.0
+        hits = o + d * length[:, None]
+        self._beams.get_input_port(0).FixValue(self._beam_ctx, o.reshape(-1))
+        self._beams.get_input_port(1).FixValue(self._beam_ctx, hits.reshape(-1))
+        self._ctx.SetTime(context.get_time())
+        self._display.ForcedPublish(self._ctx)
+        return EventStatus.Succeeded()
+
+
+def add_measured_hand_visualization(builder, source, scenario, meshcat):
+    """Draws the hand at the measured joints with its measured beams, the goal and the
+    top-down camera; `source` has outputs joint_position_measured, motor_position_measured
+    and tof_range_measured (the status decoder, or a log playback)."""
+    vis = builder.AddNamedSystem("measured_hand_visualizer",
+                                 MeasuredHandVisualizer(scenario, meshcat))
+    for name in ("joint_position_measured", "motor_position_measured", "tof_range_measured"):
+        builder.Connect(source.GetOutputPort(name), vis.GetInputPort(name))
+    draw_goal(meshcat, scenario)
+    top_down_camera(meshcat)
+    return vis

@@ -1,10 +1,8 @@
-"""Helpers shared by the `drake-hand` sub-commands: scenario loading, replays, machine info."""
+"""Helpers shared by the `drake-hand` sub-commands: scenario loading, replays, JSON output."""
 
 from __future__ import annotations
 
 import json
-import os
-import platform
 from pathlib import Path
 
 import typer
@@ -31,25 +29,6 @@ def write_replay(meshcat, path: Path) -> None:
     typer.echo(f"wrote replay {path} ({path.stat().st_size / 1e6:.1f} MB)")
 
 
-def machine_info() -> dict:
-    """What a benchmark ran on (for the JSON it writes)."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "drake": _drake_version(),
-        "platform": platform.platform(),
-    }
-
-
 def write_json(path: Path | None, data: dict) -> None:
     if path is None:
         return
@@ -57,12 +36,3 @@ def write_json(path: Path | None, data: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=2, default=float))
     typer.echo(f"wrote {path}")
-
-
-def _drake_version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("drake")
-    except PackageNotFoundError:
-        return "unknown"

@@ -29,7 +29,7 @@ from typing import Callable, Sequence
 
 from crc import Calculator, Configuration
 
-from drake_hand.hardware.pty_port import PtyPort
+from drake_hand.emulation.pty_port import PtyPort
 
 # --- Protocol 2.0 constants -------------------------------------------------------------------
 HEADER = b"\xff\xff\xfd\x00"

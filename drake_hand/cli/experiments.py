@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from drake_hand.cli_util import load_scenario_or_exit, write_json, write_replay
+from drake_hand.cli.common import load_scenario_or_exit, write_json, write_replay
 
 
 class Sensing(str, Enum):
@@ -44,7 +44,7 @@ def _hardware_trial(s, meshcat, duration, html=None):
     """
     from drake_hand.experiments.trial import run_hardware_trial, wait_for_status
     from drake_hand.hardware.config import ConfigError, load_hardware_config
-    from drake_hand.hardware.interface import describe_status, make_drake_lcm
+    from drake_hand.station.hardware_interface import describe_status, make_drake_lcm
 
     if s.estimator.sensing == "fiducial":
         typer.echo("error: --sensing fiducial needs ground truth, which only the simulated "

@@ -23,7 +23,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from drake_hand.hardware import board_protocol as bp
-from drake_hand.hardware.pty_port import PtyPort
+from drake_hand.emulation.pty_port import PtyPort
 
 ENCODER_COUNTS_PER_REV = 4096
 

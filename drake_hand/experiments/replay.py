@@ -16,7 +16,9 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
+from drake_hand.experiments.wiring import add_estimator
 from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_status_t
+from drake_hand.station.visualization import add_measured_hand_visualization
 
 
 def write_status_log(path, messages, channel: str = "HAND_STATUS") -> int:
@@ -115,8 +117,6 @@ def replay_log(scenario, path, meshcat=None, sensing: str | None = None,
 
     from pydrake.systems.analysis import Simulator
 
-    from drake_hand.estimation.particle_filter import make_estimator
-
     log = read_status_log(path, channel)
     if not log.messages:
         raise ValueError(f"log {path}: no {channel} messages")
@@ -127,13 +127,8 @@ def replay_log(scenario, path, meshcat=None, sensing: str | None = None,
         scenario.estimator.sensing = sensing
     b = DiagramBuilder()
     play = b.AddNamedSystem("status_playback", StatusPlayback(log))
-    est = make_estimator(scenario, meshcat, builder=b)
-    b.Connect(play.GetOutputPort("joint_position_measured"),
-              est.GetInputPort("joint_position_measured"))
-    b.Connect(play.GetOutputPort("tof_range_measured"), est.GetInputPort("tof_range_measured"))
+    est = add_estimator(b, scenario, play, meshcat, prefix="")
     if meshcat is not None:
-        from drake_hand.hardware.interface import add_measured_hand_visualization
-
         add_measured_hand_visualization(b, play, scenario, meshcat)
     diagram = b.Build()
     sim = Simulator(diagram)

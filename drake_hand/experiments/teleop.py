@@ -17,7 +17,10 @@ import time
 import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
-from drake_hand.station.plant import JOINT_NAMES
+from drake_hand.hand.plant import JOINT_NAMES
+from drake_hand.station.brakes import StationSimulator
+from drake_hand.station.hardware_interface import describe_status
+from drake_hand.station.station import MakeHandStation, connect_commands
 
 MOTOR_SLIDERS = ("left motor (rad)", "right motor (rad)")
 BRAKE_SLIDERS = tuple(f"brake {n} (1 = on)" for n in JOINT_NAMES)
@@ -58,22 +61,13 @@ class MeshcatTeleop(LeafSystem):
 
 def build_teleop(scenario, meshcat, hardware: bool = False, lcm=None, hardware_config=None):
     """(diagram, station, teleop) with the sliders wired to the station's hand.* inputs."""
-    from drake_hand.station.station import MakeHandStation
-
     b = DiagramBuilder()
-    if hardware:
-        from drake_hand.hardware.interface import MakeHardwareInterface
-
-        station = MakeHardwareInterface(scenario, meshcat=meshcat, lcm=lcm,
-                                        hardware_config=hardware_config)
-    else:
-        station = MakeHandStation(scenario, meshcat=meshcat)
-    station = b.AddSystem(station)
+    station = b.AddSystem(MakeHandStation(scenario, meshcat=meshcat, hardware=hardware, lcm=lcm,
+                                          hardware_config=hardware_config))
     teleop = b.AddNamedSystem("meshcat_teleop", MeshcatTeleop(
         meshcat, motor_limits=tuple(scenario.servo.position_limits)))
-    b.Connect(teleop.GetOutputPort("motor_position_command"),
-              station.GetInputPort("hand.motor_position_command"))
-    b.Connect(teleop.GetOutputPort("brake_command"), station.GetInputPort("hand.brake_command"))
+    connect_commands(b, station, teleop.GetOutputPort("motor_position_command"),
+                     teleop.GetOutputPort("brake_command"))
     return b.Build(), station, teleop
 
 
@@ -82,8 +76,6 @@ def run_teleop(scenario, meshcat, hardware: bool = False, duration: float | None
                print_period: float = 1.0, echo=print, on_step=None, chunk: float = 0.05):
     """Runs until the Stop button, Ctrl-C or ``duration`` (simulated s). ``on_step(t)`` is called
     between chunks (e.g. to step an in-process driver). Returns the last readings (dict)."""
-    from drake_hand.station.brakes import StationSimulator
-
     diagram, station, teleop = build_teleop(scenario, meshcat, hardware, lcm, hardware_config)
     sim = StationSimulator(diagram, scenario)
     sim.simulator.set_target_realtime_rate(realtime_rate)
@@ -118,8 +110,6 @@ def run_teleop(scenario, meshcat, hardware: bool = False, duration: float | None
                         + " | motors (rad) " + " ".join(f"{v:5.2f}" for v in r[names[1]])
                         + " | ToF (mm) " + " ".join(f"{v:3.0f}" for v in r[names[2]]))
                 if hardware:
-                    from drake_hand.hardware.interface import describe_status
-
                     line += " | " + describe_status(station, sim.station_context())
                 echo(line)
     except KeyboardInterrupt:

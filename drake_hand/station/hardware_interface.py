@@ -44,8 +44,6 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, EventStatus, 
 from drake_hand.hardware.config import HardwareConfig, load_hardware_config
 from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
 
-STATION_NAME = "hand_station"  # same as drake_hand.station.station.STATION_NAME
-
 #: Order of the entries of ``hand.fault_flags``.
 FAULT_FLAGS = (
     "status_stale",  # no status yet or the newest is older than status_max_age
@@ -64,53 +62,6 @@ HARDWARE_ONLY_PORTS = ("hand.status_age", "hand.status_stale", "hand.fault_flags
                        "hand.command_held")
 #: How often the decoder looks for a new message and the encoder's inputs are sampled, s.
 DEFAULT_UPDATE_PERIOD = 0.005
-
-
-# ----------------------------------------------------------------------------- LCM adapter
-class DrakeLcmAdapter:
-    """The subset of the python ``lcm.LCM`` API that HandDriver uses, on top of a DrakeLcm.
-
-    ``subscribe(channel, handler(channel, data))``, ``unsubscribe(sub)``,
-    ``publish(channel, data)``, ``handle_timeout(ms)``, ``handle()``. Lets an in-process driver
-    share one memq:// bus with a Diagram's LcmSubscriberSystem / LcmPublisherSystem.
-    DrakeLcm cannot unsubscribe: an unsubscribed handler is just disabled.
-    """
-
-    class _Subscription:
-        def __init__(self, channel, handler):
-            self.channel = channel
-            self.handler = handler
-            self.active = True
-
-    def __init__(self, drake_lcm):
-        self.drake_lcm = drake_lcm
-        self.handler_errors = 0
-
-    def subscribe(self, channel: str, handler):
-        sub = self._Subscription(channel, handler)
-
-        def on_message(data: bytes, sub=sub):
-            if not sub.active:
-                return
-            try:  # a handler must never throw into DrakeLcm
-                sub.handler(sub.channel, bytes(data))
-            except Exception:
-                self.handler_errors += 1
-
-        self.drake_lcm.Subscribe(channel, on_message)
-        return sub
-
-    def unsubscribe(self, sub) -> None:
-        sub.active = False
-
-    def publish(self, channel: str, data: bytes) -> None:
-        self.drake_lcm.Publish(channel, data)
-
-    def handle_timeout(self, timeout_ms: int) -> int:
-        return self.drake_lcm.HandleSubscriptions(int(timeout_ms))
-
-    def handle(self) -> int:
-        return self.drake_lcm.HandleSubscriptions(100)
 
 
 def make_drake_lcm(cfg: HardwareConfig, lcm=None):
@@ -136,16 +87,12 @@ class LcmPump(LeafSystem):
     def __init__(self, lcm, period: float = DEFAULT_UPDATE_PERIOD):
         super().__init__()
         self._lcm = lcm
-        self.handled = 0
         self.DeclarePeriodicPublishEvent(period, 0.0, self._pump)
         self.DeclareInitializationPublishEvent(self._pump)
 
     def _pump(self, context):
-        while True:
-            n = self._lcm.HandleSubscriptions(0)
-            if n <= 0:
-                break
-            self.handled += n
+        while self._lcm.HandleSubscriptions(0) > 0:
+            pass
         return EventStatus.Succeeded()
 
 
@@ -316,61 +263,6 @@ class CommandEncoder(LeafSystem):
         out.set_value(msg)
 
 
-# ----------------------------------------------------------------------------- measured display
-class MeasuredHandVisualizer(LeafSystem):
-    """Draws the hand at the measured joint / motor angles and the measured ToF beams in Meshcat.
-
-    Inputs ``joint_position_measured`` (6), ``motor_position_measured`` (2),
-    ``tof_range_measured`` (8, mm; 255 = no target -> no beam). Owns a separate hand-only
-    plant + MeshcatVisualizer + BeamVisualizer Diagram that it poses and force-publishes at
-    ``period`` (no physics is simulated), with the Diagram's time, so recordings animate it.
-    """
-
-    def __init__(self, scenario, meshcat, period: float = 1 / 30, prefix: str = "measured"):
-        super().__init__()
-        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
-
-        from drake_hand.sensing.beams import BeamGeometry
-        from drake_hand.station.plant import add_hand_plant
-        from drake_hand.station.visualization import BeamVisualizer
-
-        b = DiagramBuilder()
-        plant, sg, handles = add_hand_plant(b, scenario, with_object=False)
-        MeshcatVisualizer.AddToBuilder(b, sg, meshcat, MeshcatVisualizerParams(
-            role=Role.kIllustration, prefix=f"{prefix}/visual"))
-        beams = b.AddNamedSystem("beam_visualizer",
-                                 BeamVisualizer(meshcat, prefix=f"/drake/{prefix}/tof"))
-        self._display = b.Build()
-        self._ctx = self._display.CreateDefaultContext()
-        self._plant, self._handles = plant, handles
-        self._plant_ctx = plant.GetMyMutableContextFromRoot(self._ctx)
-        self._beams = beams
-        self._beam_ctx = beams.GetMyMutableContextFromRoot(self._ctx)
-        self._geometry = BeamGeometry.from_plant(plant, sg, handles)
-        self.DeclareVectorInputPort("joint_position_measured", 6)
-        self.DeclareVectorInputPort("motor_position_measured", 2)
-        self.DeclareVectorInputPort("tof_range_measured", 8)
-        self.DeclarePeriodicPublishEvent(period, 0.0, self._draw)
-        self.DeclareForcedPublishEvent(self._draw)
-
-    def _draw(self, context):
-        q = self.get_input_port(0).Eval(context)
-        m = self.get_input_port(1).Eval(context)
-        r = np.asarray(self.get_input_port(2).Eval(context), float)
-        for joint, v in zip(self._handles.joints, q):
-            joint.set_angle(self._plant_ctx, float(v))
-        for joint, v in zip(self._handles.motors, m):
-            joint.set_angle(self._plant_ctx, float(v))
-        o, d = self._geometry.rays_from_plant(self._plant, self._plant_ctx)
-        length = np.where((r < 255) & np.isfinite(r), r, 0.0) / 1000.0
-        hits = o + d * length[:, None]
-        self._beams.get_input_port(0).FixValue(self._beam_ctx, o.reshape(-1))
-        self._beams.get_input_port(1).FixValue(self._beam_ctx, hits.reshape(-1))
-        self._ctx.SetTime(context.get_time())
-        self._display.ForcedPublish(self._ctx)
-        return EventStatus.Succeeded()
-
-
 # ----------------------------------------------------------------------------- the Diagram
 def MakeHardwareInterface(scenario, meshcat=None, lcm=None,
                           hardware_config: HardwareConfig | None = None,
@@ -424,33 +316,14 @@ def MakeHardwareInterface(scenario, meshcat=None, lcm=None,
     builder.ExportOutput(enc.GetOutputPort("brake_commanded"), "hw.brake_commanded")
 
     if meshcat is not None:
+        from drake_hand.station.visualization import add_measured_hand_visualization
+
         add_measured_hand_visualization(builder, dec, scenario, meshcat)
 
-    diagram = builder.Build()
-    diagram.set_name(STATION_NAME)
-    return diagram
-
-
-def add_measured_hand_visualization(builder, source, scenario, meshcat):
-    """Draws the hand at the measured joints with its measured beams, the goal and the
-    top-down camera; `source` has outputs joint_position_measured, motor_position_measured
-    and tof_range_measured (the status decoder, or a log playback)."""
-    from drake_hand.station.visualization import draw_goal, top_down_camera
-
-    vis = builder.AddNamedSystem("measured_hand_visualizer",
-                                 MeasuredHandVisualizer(scenario, meshcat))
-    for name in ("joint_position_measured", "motor_position_measured", "tof_range_measured"):
-        builder.Connect(source.GetOutputPort(name), vis.GetInputPort(name))
-    draw_goal(meshcat, scenario)
-    top_down_camera(meshcat)
-    return vis
+    return builder.Build()
 
 
 # ----------------------------------------------------------------------------- status checks
-def is_hardware_interface(station) -> bool:
-    return station.HasSubsystemNamed("status_decoder")
-
-
 def status_state(station, station_context) -> dict:
     """The interface's view of the hardware: age (s), stale, held, faults (list of names),
     the driver's fault_text. ``station_context`` is the station's own context."""
@@ -477,9 +350,3 @@ def describe_status(station, station_context) -> str:
     if s["fault_text"]:
         line += f"; driver: {s['fault_text']}"
     return line
-
-
-def check_status(station, station_context, echo=print) -> bool:
-    """Prints ``describe_status`` and returns True when the status is fresh."""
-    echo(describe_status(station, station_context))
-    return not status_state(station, station_context)["stale"]

@@ -27,12 +27,13 @@ import time
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_hand.hardware.board_emulator import BoardSample, angles_to_counts
+from drake_hand.emulation.board_emulator import BoardSample, angles_to_counts
 from drake_hand.hardware.config import HardwareConfig
-from drake_hand.hardware.servo_emulator import ServoPhysicsOutput
-from drake_hand.station.plant import JOINT_NAMES, MOTOR_NAMES
+from drake_hand.emulation.servo_emulator import ServoPhysicsOutput
+from drake_hand.hand.plant import JOINT_NAMES, MOTOR_NAMES
+from drake_hand.station.brakes import StationSimulator
+from drake_hand.station.station import MakeHandStation, add_constant_commands
 
 
 class SimulatedHandPhysics:
@@ -40,20 +41,13 @@ class SimulatedHandPhysics:
 
     def __init__(self, scenario, hardware_config: HardwareConfig | None = None, meshcat=None,
                  realtime_rate: float = 1.0, max_chunk: float = 0.05):
-        from drake_hand.station.brakes import StationSimulator
-        from drake_hand.station.station import MakeHandStation
-
         self.scenario = scenario
         self.cfg = (hardware_config or HardwareConfig()).validate()
         self.realtime_rate = float(realtime_rate)
         self.max_chunk = float(max_chunk)
         b = DiagramBuilder()
         self.station = b.AddSystem(MakeHandStation(scenario, meshcat=meshcat))
-        self._motor_src = b.AddNamedSystem("motor_source", ConstantVectorSource(np.zeros(2)))
-        self._brake_src = b.AddNamedSystem("brake_source", ConstantVectorSource(np.ones(6)))
-        b.Connect(self._motor_src.get_output_port(),
-                  self.station.GetInputPort("hand.motor_position_command"))
-        b.Connect(self._brake_src.get_output_port(), self.station.GetInputPort("hand.brake_command"))
+        self._motor_src, self._brake_src = add_constant_commands(b, self.station)
         self.diagram = b.Build()
         self.sim = StationSimulator(self.diagram, scenario)
         self.sim.initialize()
@@ -221,55 +215,3 @@ class SimulatedHandPhysics:
         """[x, y, theta] of the simulated object (ground truth, as of the last step)."""
         with self._lock:
             return self._object.copy()
-
-
-
-class EmulatedRig:
-    """The whole hardware path with no hand: emulated servos and board on pseudo-terminals,
-    moved by the simulated station's physics, and the real `HandDriver` on one DrakeLcm.
-
-    `lcm_url="memq://"` keeps everything in this process (tests); `close()` stops it all.
-    """
-
-    def __init__(self, scenario, link_dir, lcm_url: str = "memq://", **config_overrides):
-        from pydrake.lcm import DrakeLcm
-
-        from drake_hand.hardware.config import HardwareConfig
-        from drake_hand.hardware.driver import HandDriver
-        from drake_hand.hardware.emulated_hand import EmulatedHand
-        from drake_hand.hardware.interface import DrakeLcmAdapter
-
-        self.hand = EmulatedHand(link_dir)
-        settings = dict(servo_timeout_ms=50.0, status_max_age=0.2)
-        settings.update(config_overrides)
-        self.cfg = HardwareConfig(dynamixel_port=self.hand.dynamixel_port,
-                                  board_port=self.hand.board_port, lcm_url=lcm_url, **settings)
-        self.physics = SimulatedHandPhysics(scenario, self.cfg).attach(self.hand)
-        self.hand.start()
-        self.physics.start()
-        self.lcm = DrakeLcm(lcm_url)
-        self.bus = DrakeLcmAdapter(self.lcm)
-        self.driver = HandDriver(self.cfg, self.bus)
-        self.driver.start()
-
-    def run_paced(self, seconds: float, advance, until=None, step_driver: bool = True,
-                  rate_hz: float = 30.0) -> bool:
-        """For `seconds` of wall time at about `rate_hz`: step the driver (in this thread, as
-        LCM handlers need), call `advance()` (e.g. the Diagram to the wall clock), stop early
-        and return True once `until()` holds; re-raises a failure of the physics thread."""
-        t_end = time.monotonic() + seconds
-        while time.monotonic() < t_end:
-            t = time.monotonic()
-            if step_driver:
-                self.driver.step()
-            advance()
-            assert self.physics.error is None, self.physics.error
-            if until is not None and until():
-                return True
-            time.sleep(max(0.0, 1 / rate_hz - (time.monotonic() - t)))
-        return False
-
-    def close(self) -> None:
-        self.driver.shutdown()
-        self.physics.stop()
-        self.hand.stop()

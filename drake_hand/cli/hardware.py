@@ -152,7 +152,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
     ) -> None:
         """Emulate the servos and the board on pseudo-terminals until Ctrl-C (or --duration)."""
         from drake_hand.hardware.driver import HandDriver
-        from drake_hand.hardware.emulated_hand import EmulatedHand
+        from drake_hand.emulation.emulated_hand import EmulatedHand
 
         if physics not in ("sim", "internal"):
             _fail(f"--physics {physics!r}: expected 'sim' or 'internal'", 2)
@@ -161,8 +161,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         cfg = _load(config)
         sim_physics = meshcat = None
         if physics == "sim":
-            from drake_hand.cli_util import load_scenario_or_exit
-            from drake_hand.hardware.sim_physics import SimulatedHandPhysics
+            from drake_hand.cli.common import load_scenario_or_exit
+            from drake_hand.emulation.sim_physics import SimulatedHandPhysics
 
             scn = load_scenario_or_exit(scenario)
             if html is not None:
@@ -214,7 +214,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                 typer.echo(f"simulated {sim_physics.time:.2f} s; final joints (deg) "
                            + " ".join(f"{v:.1f}" for v in np.rad2deg(sim_physics.joint_angles())))
         if meshcat is not None:
-            from drake_hand.cli_util import write_replay
+            from drake_hand.cli.common import write_replay
 
             write_replay(meshcat, html)
         typer.echo("emulators stopped")
@@ -238,8 +238,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         --duration."""
         from pydrake.geometry import Meshcat
 
-        from drake_hand.cli_util import load_scenario_or_exit, write_replay
-        from drake_hand.hardware.teleop import run_teleop
+        from drake_hand.cli.common import load_scenario_or_exit, write_replay
+        from drake_hand.experiments.teleop import run_teleop
 
         s = load_scenario_or_exit(scenario)
         cfg = _load(config, lcm_url=lcm_url) if hardware else None
@@ -268,8 +268,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         meshcat: bool = typer.Option(False, "--meshcat", help="Serve the live viewer."),
     ) -> None:
         """Feed a logged hand_status_t stream to the particle filter offline; show / write it."""
-        from drake_hand.cli_util import load_scenario_or_exit, write_replay
-        from drake_hand.hardware.replay import replay_log
+        from drake_hand.cli.common import load_scenario_or_exit, write_replay
+        from drake_hand.experiments.replay import replay_log
 
         s = load_scenario_or_exit(scenario)
         cfg = _load(config)

@@ -15,8 +15,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from drake_hand.hardware.board_emulator import BoardEmulator, BoardPhysicsCallback
-from drake_hand.hardware.servo_emulator import PhysicsCallback, ServoEmulator
+from drake_hand.emulation.board_emulator import BoardEmulator, BoardPhysicsCallback
+from drake_hand.emulation.servo_emulator import PhysicsCallback, ServoEmulator
 
 
 class EmulatedHand:
