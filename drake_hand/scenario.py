@@ -66,6 +66,10 @@ class ObjectConfig:
     initial_xy: list[float] = dc.field(default_factory=lambda: [-0.045, 0.045])
     initial_theta: float = 0.0
     goal_xy: list[float] = dc.field(default_factory=lambda: [0.045, 0.045])
+    # Coulomb friction (static = dynamic) of the object-table contact and of the object-pad
+    # (fingertip) contact: the coefficient the contact gets. Both sides of each contact (the
+    # object's feet and the table; the object's side and the two tip pads) are given this
+    # value, because Drake combines two geometries' coefficients as 2ab/(a+b).
     mu_table: float = 0.3
     mu_fingertip: float = 1.2
 
@@ -228,6 +232,31 @@ class TaskConfig:
     approach_duration: float = 6.0
 
 
+# ----------------------------------------------------------------------------- simulated world
+# A world field is a value, a [lo, hi] range drawn uniformly per trial from the trial's seed,
+# or null (the nominal model's value).
+WorldValue = typing.Union[list[float], float, int, None]
+
+
+@dc.dataclass
+class WorldConfig:
+    """What the simulated station's world differs in from the models (drake_hand/world.py).
+
+    Only the station (plant, ToF sensors, servos) sees these values; the estimator's sensor and
+    motion models and the controller's rollouts keep the nominal fields above. Each field is a
+    value, a [lo, hi] range sampled per trial from its seed, or null (nominal).
+    """
+
+    table_friction: WorldValue = None  # object-table Coulomb friction (replaces object.mu_table)
+    pad_friction: WorldValue = None  # object-pad friction (replaces object.mu_fingertip)
+    object_mass: WorldValue = None  # kg
+    object_scale: WorldValue = None  # factor on every dimension of the object's shape
+    tof_noise_std_mm: WorldValue = None
+    tof_glitch_probability: WorldValue = None
+    tof_cone_half_angle_deg: WorldValue = None
+    servo_current_limit: WorldValue = None  # A
+
+
 @dc.dataclass
 class Scenario:
     object: ObjectConfig = dc.field(default_factory=ObjectConfig)
@@ -239,6 +268,7 @@ class Scenario:
     estimator: EstimatorConfig = dc.field(default_factory=EstimatorConfig)
     controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
     task: TaskConfig = dc.field(default_factory=TaskConfig)
+    world: WorldConfig = dc.field(default_factory=WorldConfig)
 
 
 # ----------------------------------------------------------------------------- loading
@@ -375,3 +405,32 @@ def validate(s: Scenario) -> None:
     _positive("task.success_distance", s.task.success_distance)
     _one_of("task.success_axis", s.task.success_axis, ("x", "xy"))
     _positive("task.timeout_after_contact", s.task.timeout_after_contact)
+    _validate_world(s.world)
+
+
+# (field, lowest allowed, highest allowed, lowest inclusive)
+_WORLD_BOUNDS = {
+    "table_friction": (0.0, math.inf, False), "pad_friction": (0.0, math.inf, False),
+    "object_mass": (0.0, math.inf, False), "object_scale": (0.0, math.inf, False),
+    "tof_noise_std_mm": (0.0, math.inf, True), "tof_glitch_probability": (0.0, 1.0, True),
+    "tof_cone_half_angle_deg": (0.0, 45.0, True),
+    "servo_current_limit": (0.0, math.inf, False),
+}
+
+
+def _validate_world(w: WorldConfig) -> None:
+    for f in dc.fields(w):
+        v = getattr(w, f.name)
+        if v is None:
+            continue
+        lo, hi, inclusive = _WORLD_BOUNDS[f.name]
+        values = v if isinstance(v, list) else [v]
+        if isinstance(v, list) and (len(v) != 2 or v[0] > v[1]):
+            raise ScenarioError(f"world.{f.name} must be a value or [lo, hi] with lo <= hi, "
+                                f"got {v!r}")
+        for x in values:
+            ok = math.isfinite(x) and (x >= lo if inclusive else x > lo) and x <= hi
+            if not ok or (f.name == "tof_cone_half_angle_deg" and x >= hi):
+                bound = f"{'>=' if inclusive else '>'} {lo}" + (f" and <= {hi}"
+                                                                  if math.isfinite(hi) else "")
+                raise ScenarioError(f"world.{f.name} values must be {bound}, got {v!r}")

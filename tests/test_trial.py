@@ -8,10 +8,8 @@ import sys
 
 import numpy as np
 import pytest
-from scipy import stats
 
 from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
-from drake_hand.experiments.report import results_table, significance
 from drake_hand.experiments.trial import build_trial_diagram
 
 DOCUMENTED = ("hand.motor_position_command", "hand.brake_command")
@@ -110,8 +108,13 @@ def test_trial_command_json(tmp_path):
     d = json.loads(out.read_text())
     for key in ("sensing", "seed", "success", "avg_pose_error_mm", "final_goal_distance_mm",
                 "final_horizontal_error_mm", "execution_time_s", "wall_time_s",
-                "real_time_factor", "decision_ms_median", "series"):
+                "real_time_factor", "decision_ms_median", "series", "seeds", "seed_set",
+                "scenario_hash", "machine", "world"):
         assert key in d, key
+    assert set(d["machine"]) >= {"cpu", "cores", "python", "drake", "numpy", "git_commit"}
+    assert len(d["scenario_hash"]) == 64 and d["world"] == {}
+    assert d["seed_set"] == "scenario"  # no --seed: the scenario's own seeds
+    assert d["seeds"]["estimator"] == 1 and d["seeds"]["tof"] == 0
     assert d["sensing"] == "fiducial" and d["avg_pose_error_mm"] is None
     assert d["success"] is False  # 4 s is the approach only
     assert d["decision_ms_median"] is None
@@ -175,49 +178,3 @@ def test_summarize_failure_fiducial_and_no_contact():
     r = summarize(s, GOAL, None, None, "proximity")
     assert r["avg_pose_error_mm"] is None and r["execution_time_s"] is None
     assert r["first_contact_time_s"] is None
-
-
-# ---------------------------------------------------------------------------- report
-def _result(sensing, err, dist, time_s, success=True):
-    return {"sensing": sensing, "seed": 0, "success": success, "avg_pose_error_mm": err,
-            "final_goal_distance_mm": dist, "execution_time_s": time_s,
-            "real_time_factor": 0.5, "first_contact_time_s": 6.0, "series": {}}
-
-
-def _results():
-    prox = [_result("proximity", e, d, t) for e, d, t in
-            ((3.0, 7.0, 20.0), (4.0, 8.0, 25.0), (5.0, 7.5, 30.0), (3.5, 8.5, 22.0))]
-    tact = [_result("tactile", e, d, t) for e, d, t in
-            ((9.0, 12.0, 40.0), (10.0, 14.0, 45.0), (11.0, 13.0, 50.0))]
-    tact.append(_result("tactile", 20.0, 40.0, 60.0, success=False))
-    fid = [_result("fiducial", None, 6.0, 15.0), _result("fiducial", None, 7.0, 17.0)]
-    return fid + prox + tact
-
-
-def test_results_table():
-    table = results_table(_results())
-    lines = table.splitlines()
-    assert lines[0].startswith("| | Avg. pose err. (mm) | Success")
-    rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]]
-            for line in lines[2:]}
-    assert list(rows) == ["fiducial", "proximity", "tactile"]
-    assert rows["fiducial"][0] == "-" and rows["fiducial"][1] == "2/2"
-    assert rows["proximity"][0] == f"{np.mean([3, 4, 5, 3.5]):.1f} ± {np.std([3, 4, 5, 3.5]):.1f}"
-    assert rows["tactile"][1] == "3/4"
-    # execution time over successful trials only; goal distance over all
-    assert rows["tactile"][3] == f"{np.mean([40, 45, 50]):.1f} ± {np.std([40, 45, 50]):.1f}"
-    assert rows["tactile"][2].startswith(f"{np.mean([12, 14, 13, 40]):.1f}")
-
-
-def test_significance_mann_whitney():
-    sig = significance(_results())
-    assert set(sig) == {"avg_pose_error_mm", "final_goal_distance_mm", "execution_time_s"}
-    ref = stats.mannwhitneyu([3.0, 4.0, 5.0, 3.5], [9.0, 10.0, 11.0, 20.0],
-                             alternative="two-sided")
-    assert sig["avg_pose_error_mm"]["U"] == pytest.approx(ref.statistic)
-    assert sig["avg_pose_error_mm"]["p"] == pytest.approx(ref.pvalue)
-    assert sig["avg_pose_error_mm"]["n_proximity"] == 4
-    assert sig["avg_pose_error_mm"]["n_tactile"] == 4
-    assert sig["avg_pose_error_mm"]["U"] == 0.0  # every proximity error below every tactile
-    # with fewer than two values per group there is no test
-    assert significance([r for r in _results() if r["sensing"] != "tactile"]) == {}

@@ -106,16 +106,28 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
     @app.command()
     def experiment(
         scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (default: diagrams/default.yaml)."),
-        trials: int = typer.Option(10, help="Trials per sensing mode (the paper ran 10)."),
+        trials: int = typer.Option(10, help="Trials per sensing mode (the paper ran 10), the first of the seed set."),
+        seeds: str = typer.Option("tuning", help="tuning (seeds 0-999: for choosing anything), evaluation (from 10000: for reported results only) or A:B (seeds A..B-1; then --trials is ignored)."),
         sensing: str = typer.Option("fiducial,proximity,tactile", help="Comma-separated modes."),
-        out: Path = typer.Option(Path("out/experiment"), help="Output directory."),
+        out: Path = typer.Option(Path("out/experiment"), help="Output directory (trials/, replays/, figures, table.md/csv, summary.json, index.html)."),
         replays: bool = typer.Option(True, help="Write the first trial of each mode as an HTML replay."),
+        workers: int = typer.Option(1, help="Local worker processes (each builds its own Diagram)."),
+        cluster: Optional[str] = typer.Option(None, help="Dask scheduler address (tcp://host:8786): run the trials on that cluster."),
+        duration: Optional[float] = typer.Option(None, help="Stop each trial after this much simulated time (s); for smoke tests."),
     ):
-        """The paper's experiment: trials per mode, Table I, U tests, figures, replays."""
-        from tqdm import tqdm
+        """The paper's experiment: trials per mode, Table I with intervals, tests, figures.
 
-        from drake_hand.experiments.report import plot_results, results_table, significance
-        from drake_hand.experiments.trial import run_trial
+        Resumes: a trial whose result file exists for the same scenario hash and seed is not
+        run again. Progress is a live bar on a terminal, a line every 5 s in a log."""
+        import os
+
+        from drake_hand.experiments.machine import machine_info, scenario_hash
+        from drake_hand.experiments.progress import progress_bar
+        from drake_hand.experiments.report import (
+            all_comparisons, plot_results, results_csv, results_table, summarize_modes,
+            tests_text, write_index)
+        from drake_hand.experiments.runner import make_jobs, pending, run_jobs
+        from drake_hand.experiments.seeds import SeedError, parse_seeds
 
         s = load_scenario_or_exit(scenario)
         modes = [m.strip() for m in sensing.split(",") if m.strip()]
@@ -123,28 +135,65 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             if m not in Sensing.__members__:
                 typer.echo(f"error: --sensing: unknown mode {m!r} (proximity, tactile, fiducial)", err=True)
                 raise typer.Exit(2)
+        try:
+            seed_set = parse_seeds(seeds, trials)
+        except SeedError as e:
+            typer.echo(f"error: {e}", err=True)
+            raise typer.Exit(2)
+        if workers < 1:
+            typer.echo(f"error: --workers must be >= 1, got {workers}", err=True)
+            raise typer.Exit(2)
+        if duration is not None and duration <= 0:
+            typer.echo(f"error: --duration must be > 0, got {duration}", err=True)
+            raise typer.Exit(2)
         out.mkdir(parents=True, exist_ok=True)
-        results = []
-        jobs = [(m, k) for m in modes for k in range(trials)]
-        for m, k in tqdm(jobs, desc="experiment", unit="trial"):
-            s.estimator.sensing = m
-            mc = None
-            if replays and k == 0:
-                from pydrake.geometry import Meshcat
-
-                mc = Meshcat()
-            r = run_trial(s, meshcat=mc, seed=k, progress=False)
-            results.append(r)
-            (out / f"{m}_{k:02d}.json").write_text(json.dumps(r, default=float))
-            if mc is not None:
-                write_replay(mc, out / f"{m}_replay.html")
+        jobs = make_jobs(s, modes, seed_set, out, replays=replays, max_time=duration)
+        todo = len(pending(jobs))
+        engine = (f"Dask cluster {cluster}" if cluster else
+                  f"{workers} worker processes" if workers > 1 else "this process")
+        typer.echo(f"{len(jobs)} trials ({seed_set.describe()} x {len(modes)} modes), "
+                   f"{len(jobs) - todo} already done, {todo} to run on {engine}", err=True)
+        if seed_set.name != "evaluation":
+            typer.echo(f"note: {seed_set.name} seeds: for choosing, not for reported results "
+                       "(--seeds evaluation)", err=True)
+        load_before = os.getloadavg()
+        bar = progress_bar(len(jobs), desc="experiment", unit="trials")
+        try:
+            results = run_jobs(jobs, workers=workers, cluster=cluster, progress=bar)
+        finally:
+            bar.close()
+        machine = machine_info()
+        caption = (f"{seed_set.describe()}; {machine['cpu']}, {machine['cores']} cores; "
+                   f"commit {str(machine['git_commit'])[:10]}")
         table = results_table(results)
-        sig = significance(results)
-        figures = plot_results(results, out)
-        summary = {"table_markdown": table, "mann_whitney_u": sig,
-                   "figures": [str(p) for p in figures],
-                   "trials": [{k: v for k, v in r.items() if k != "series"} for r in results]}
+        comparisons = all_comparisons(results)
+        figures = plot_results(results, out, caption=caption)
+        (out / "table.md").write_text(table + "\n")
+        (out / "table.csv").write_text(results_csv(results))
+        test_lines = tests_text(comparisons)
+        (out / "tests.md").write_text("".join(f"- {line}\n" for line in test_lines))
+        replay_paths = {j.sensing: Path(j.replay_path) for j in jobs
+                        if j.replay_path and Path(j.replay_path).is_file()}
+        summary = {
+            "scenario": str(scenario or "diagrams/default.yaml"),
+            "scenario_hash": scenario_hash(s),
+            "scenario_hash_by_mode": {j.sensing: j.scenario_hash for j in jobs},
+            "seed_set": seed_set.name, "seeds": list(seed_set.seeds),
+            "seed_set_description": seed_set.describe(),
+            "modes": summarize_modes(results), "comparisons": comparisons,
+            "table_markdown": table, "tests": test_lines,
+            "mann_whitney_u": comparisons.get("proximity_vs_tactile", {}),
+            "machine": machine, "loadavg_before": list(load_before),
+            "loadavg_after": list(os.getloadavg()), "engine": engine,
+            "max_time": duration,
+            "figures": [p.name for p in figures],
+            "replays": {k: str(v.relative_to(out)) for k, v in replay_paths.items()},
+            "trials": [{k: v for k, v in r.items() if k != "series"} for r in results],
+        }
         write_json(out / "summary.json", summary)
+        index = write_index(out, summary, figures, replay_paths,
+                            [Path(j.result_path) for j in jobs])
         typer.echo(table)
-        for key, v in sig.items():
-            typer.echo(f"Mann-Whitney U proximity vs tactile, {key}: U = {v['U']:.1f}, p = {v['p']:.3g}")
+        for line in test_lines:
+            typer.echo(line)
+        typer.echo(f"wrote {index}")

@@ -1,15 +1,24 @@
-"""Where a result was measured: the machine, the software versions and the code's commit."""
+"""Where and from what a result was measured: the machine, the software versions, the code's
+commit, and the scenario's hash (for trial and benchmark JSON)."""
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
 import platform
+import subprocess
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 
 def machine_info() -> dict:
-    """CPU model, cores, Python, Drake and platform (for the JSON a benchmark or trial writes)."""
+    """CPU model, cores, Python, Drake and numpy versions, platform and the git commit."""
+    return dict(_machine_info())
+
+
+@functools.cache
+def _machine_info() -> dict:
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -23,8 +32,38 @@ def machine_info() -> dict:
         "cores": os.cpu_count(),
         "python": platform.python_version(),
         "drake": _version("drake"),
+        "numpy": _version("numpy"),
         "platform": platform.platform(),
+        "hostname": platform.node(),
+        **git_commit(),
     }
+
+
+def git_commit() -> dict:
+    """{"git_commit": sha or None, "git_dirty": True when the work tree has changes}."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
+                             text=True, timeout=10).stdout.strip() or None
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                                    cwd=root, capture_output=True, text=True,
+                                    timeout=10).stdout.strip()) if sha else None
+    except (OSError, subprocess.SubprocessError):
+        sha, dirty = None, None
+    return {"git_commit": sha, "git_dirty": dirty}
+
+
+def scenario_yaml(scenario) -> str:
+    """The scenario's canonical YAML (every field, `yaml_dump_typed`): what a worker rebuilds
+    the scenario from, and what `scenario_hash` hashes."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    return yaml_dump_typed(scenario)
+
+
+def scenario_hash(scenario) -> str:
+    """sha256 (hex) of the scenario's canonical YAML dump."""
+    return hashlib.sha256(scenario_yaml(scenario).encode()).hexdigest()
 
 
 def _version(package: str) -> str:

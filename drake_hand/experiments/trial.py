@@ -16,11 +16,14 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_hand.control.controller import PHASE_MPPI
+from drake_hand.experiments.machine import machine_info, scenario_hash
 from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
+from drake_hand.experiments.seeds import classify, seed_streams
 from drake_hand.experiments.wiring import add_trial_systems
 from drake_hand.scenario import Scenario
 from drake_hand.station.brakes import StationSimulator
 from drake_hand.station.station import MakeHandStation
+from drake_hand.world import sample_world, station_scenario
 
 log = logging.getLogger(__name__)
 
@@ -37,7 +40,7 @@ class TrialParts:
 
 
 def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False,
-                        lcm=None) -> TrialParts:
+                        lcm=None, world: dict | None = None) -> TrialParts:
     """The one Diagram: station -> estimator -> controller -> station.
 
     Exported ports follow "{system}.{signal}": the station's `hand.*` (and `sim.*` in
@@ -49,7 +52,8 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
     """
     builder = DiagramBuilder()
     station = builder.AddSystem(
-        MakeHandStation(scenario, meshcat=meshcat, hardware=hardware, lcm=lcm))
+        MakeHandStation(station_scenario(scenario, world) if world and not hardware
+                        else scenario, meshcat=meshcat, hardware=hardware, lcm=lcm))
     systems = add_trial_systems(builder, scenario, station, meshcat=meshcat)
     estimator, controller = systems.estimator, systems.controller
 
@@ -68,9 +72,13 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
 
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
               max_time: float | None = None) -> dict:
-    """Runs the paper's task once in simulation; returns the metrics and the time series."""
+    """Runs the paper's task once in simulation; returns the metrics, the time series and where
+    it came from (`provenance`: machine, versions, commit, scenario hash, every seed, the
+    world drawn for this seed)."""
+    provenance = {"scenario_hash": scenario_hash(scenario), "machine": machine_info()}
     scenario = _seeded(scenario, seed)
-    parts = build_trial_diagram(scenario, meshcat=meshcat)
+    world = sample_world(scenario.world, seed)
+    parts = build_trial_diagram(scenario, meshcat=meshcat, world=world)
     sim = StationSimulator(parts.diagram, scenario)
     if meshcat is not None:
         meshcat.StartRecording(frames_per_second=15.0)
@@ -122,7 +130,10 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     wall = time.perf_counter() - wall0
     if bar is not None:
         bar.close()
-    result = {"sensing": scenario.estimator.sensing, "seed": scenario.estimator.seed}
+    result = {"sensing": scenario.estimator.sensing,
+              "seed": seed if seed is not None else scenario.estimator.seed,
+              "seed_set": classify([seed]) if seed is not None else "scenario",
+              "seeds": _streams(scenario, seed), "world": world, **provenance}
     result.update(summarize(series, goal, first_contact, success_time,
                             scenario.estimator.sensing, task.success_axis))
     result["wall_time_s"] = wall
@@ -141,20 +152,27 @@ def _seeded(scenario: Scenario, seed: int | None) -> Scenario:
 
     s = copy.deepcopy(scenario)
     if seed is not None:
-        s.tof.seed = 1000 + seed
-        s.estimator.seed = seed
-        s.controller.seed = 2000 + seed
+        streams = seed_streams(seed)
+        s.tof.seed = streams["tof"]
+        s.estimator.seed = streams["estimator"]
+        s.controller.seed = streams["controller"]
     return s
+
+
+def _streams(seeded: Scenario, seed: int | None) -> dict:
+    """The seeds a trial used, by stream, as read from its (seeded) scenario."""
+    return {"trial": seed, "tof": seeded.tof.seed, "estimator": seeded.estimator.seed,
+            "controller": seeded.controller.seed,
+            "world": seed_streams(0 if seed is None else seed)["world"]}
 
 
 def _progress_bar(total: float, enabled: bool):
     if not enabled:
         return None
-    from tqdm import tqdm
+    from drake_hand.experiments.progress import progress_bar
 
-    return tqdm(total=round(total, 1), unit="sim s", bar_format=(
-        "{desc}{percentage:3.0f}%|{bar:20}| t={n:5.1f}/{total:.0f} s [{elapsed}] {postfix}"),
-        desc="trial ")
+    return progress_bar(round(total, 1), desc="trial ", unit="sim s", bar_format=(
+        "{desc}{percentage:3.0f}%|{bar:20}| t={n:5.1f}/{total:.0f} s [{elapsed}] {postfix}"))
 
 
 def wait_for_status(lcm, channel: str = "HAND_STATUS", timeout: float = 5.0) -> bool:

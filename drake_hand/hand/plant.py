@@ -99,9 +99,31 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
             joint = plant.GetJointByName(name, hand)
             actuator = plant.AddJointActuator(f"{name}_position", joint, 5.0)
             actuator.set_controller_gains(PdControllerGains(p=20.0, d=0.5))
+    # Friction means what the scenario says: both sides of the object-table and object-pad
+    # contacts get the scenario's coefficient (Drake combines a and b as 2ab/(a+b)).
+    if table is not None:
+        set_friction(plant, scene_graph, plant.GetBodyByName("table", table),
+                     scenario.object.mu_table)
+    for name in TIP_BODY_NAMES:
+        set_friction(plant, scene_graph, plant.GetBodyByName(name, hand),
+                     scenario.object.mu_fingertip)
     handles = _configure(plant, scenario, hand, obj, table,
                          tendons=not finger_position_control)
     return plant, scene_graph, handles
+
+
+def set_friction(plant: MultibodyPlant, scene_graph, body, mu: float) -> None:
+    """Sets the Coulomb friction (static = dynamic = `mu`) of every collision geometry of
+    `body` (before the plant's first context)."""
+    from pydrake.geometry import RoleAssign
+    from pydrake.multibody.plant import CoulombFriction
+
+    inspector = scene_graph.model_inspector()
+    for gid in plant.GetCollisionGeometriesForBody(body):
+        props = inspector.GetProximityProperties(gid)
+        props = type(props)(props)  # a copy to edit
+        props.UpdateProperty("material", "coulomb_friction", CoulombFriction(mu, mu))
+        scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
 
 
 def make_hand_plant(scenario: Scenario, **kwargs):

@@ -1,0 +1,182 @@
+"""Many trials: resume, local worker processes, or a Dask cluster.
+
+A `TrialJob` is plain data (the scenario's canonical YAML text, the sensing mode, the seed),
+so it pickles to any process or machine; the worker rebuilds the Scenario from the YAML and
+builds its own Diagram (pydrake systems do not pickle). The worker returns the result; the
+process that submitted the job writes it to `result_path`, so a cluster's workers need no
+shared file system.
+
+Resume: a job whose result file exists and records the same scenario hash and seed is not
+run again (`pending`).
+
+Engines: `workers=1` runs in this process; `workers=N` uses N local processes
+(concurrent.futures with the "spawn" start method); `cluster=ADDRESS` submits to a Dask
+distributed scheduler (`dask-scheduler` + `dask-worker`s on the cluster's machines, each
+with this package installed). Dask, not Ray, because its `LocalCluster` starts in-process with
+loopback-only TCP and no dashboard or other services, so the test runs the same client code
+against a real cluster of processes, and its scheduler and workers are two plain commands.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import json
+from pathlib import Path
+
+from drake_hand.experiments.machine import scenario_hash, scenario_yaml
+
+
+@dc.dataclass(frozen=True)
+class TrialJob:
+    scenario_yaml: str  # canonical YAML of the scenario, sensing mode set (machine.scenario_yaml)
+    scenario_hash: str
+    sensing: str
+    seed: int
+    seed_set: str
+    result_path: str
+    replay_path: str | None = None  # write this trial's Meshcat replay here
+    max_time: float | None = None
+
+
+def make_jobs(scenario, modes, seed_set, out_dir: Path, replays: bool = True,
+              max_time: float | None = None) -> list[TrialJob]:
+    """One job per (mode, seed); the first seed of each mode writes a replay when `replays`."""
+    import copy
+
+    out_dir = Path(out_dir)
+    jobs = []
+    for mode in modes:
+        s = copy.deepcopy(scenario)
+        s.estimator.sensing = mode
+        text, digest = scenario_yaml(s), scenario_hash(s)
+        for i, seed in enumerate(seed_set.seeds):
+            jobs.append(TrialJob(
+                scenario_yaml=text, scenario_hash=digest, sensing=mode, seed=int(seed),
+                seed_set=seed_set.name,
+                result_path=str(out_dir / "trials" / f"{mode}_{seed}_{digest[:12]}.json"),
+                replay_path=(str(out_dir / "replays" / f"{mode}_{seed}.html")
+                             if replays and i == 0 else None),
+                max_time=max_time))
+    return jobs
+
+
+def is_done(job: TrialJob) -> bool:
+    """The job's result file exists and records the job's scenario hash and seed."""
+    p = Path(job.result_path)
+    if not p.is_file():
+        return False
+    try:
+        r = json.loads(p.read_text())
+    except (OSError, ValueError):
+        return False
+    return r.get("scenario_hash") == job.scenario_hash and r.get("seed") == job.seed
+
+
+def pending(jobs) -> list[TrialJob]:
+    return [j for j in jobs if not is_done(j)]
+
+
+def run_job(job: TrialJob) -> dict:
+    """Runs one trial (in whatever process this is called); returns the result, with the
+    replay's HTML under "_replay_html" when the job asks for one."""
+    import logging
+
+    from pydrake.common.yaml import yaml_load_typed
+
+    from drake_hand.experiments.trial import run_trial
+    from drake_hand.scenario import Scenario, validate
+
+    logging.getLogger("drake").setLevel(logging.WARNING)
+    scenario = yaml_load_typed(schema=Scenario, data=job.scenario_yaml)
+    validate(scenario)
+    meshcat = None
+    if job.replay_path is not None:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+    result = run_trial(scenario, meshcat=meshcat, seed=job.seed, progress=False,
+                       max_time=job.max_time)
+    result["seed_set"] = job.seed_set
+    if result["scenario_hash"] != job.scenario_hash:  # the YAML round trip changed a value
+        raise RuntimeError(f"scenario hash changed in the worker: {result['scenario_hash']} "
+                           f"!= {job.scenario_hash}")
+    if meshcat is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        result["_replay_html"] = meshcat.StaticHtml()
+    return result
+
+
+def save_result(job: TrialJob, result: dict) -> dict:
+    """Writes the result (and its replay) where the job says; returns it without the HTML."""
+    result = dict(result)
+    replay = result.pop("_replay_html", None)
+    p = Path(job.result_path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(result, default=float))
+    tmp.replace(p)  # a crash mid-write leaves no half file that resume would trust
+    if replay is not None and job.replay_path is not None:
+        rp = Path(job.replay_path)
+        rp.parent.mkdir(parents=True, exist_ok=True)
+        rp.write_text(replay)
+    return result
+
+
+def run_jobs(jobs, workers: int = 1, cluster: str | None = None, progress=None,
+             on_result=None) -> list[dict]:
+    """Runs every job not already done (resume) and returns the results of ALL jobs, in the
+    jobs' order (finished ones read back from their files). `progress` is a bar with
+    `update()`/`set_postfix_str()` (experiments.progress); `on_result(job, result)` is
+    called as each trial finishes."""
+    todo = pending(jobs)
+    done_before = len(jobs) - len(todo)
+    if progress is not None and done_before:
+        progress.update(done_before)
+    failures = [0]
+
+    def finished(job, result):
+        result = save_result(job, result)
+        failures[0] += not result["success"]
+        if progress is not None:
+            progress.set_postfix_str(f"{failures[0]} unsuccessful"
+                                     + (f", {done_before} resumed" if done_before else ""))
+            progress.update(1)
+        if on_result is not None:
+            on_result(job, result)
+
+    if not todo:
+        pass
+    elif cluster is not None:
+        _run_dask(todo, cluster, finished)
+    elif workers > 1:
+        _run_processes(todo, workers, finished)
+    else:
+        for job in todo:
+            finished(job, run_job(job))
+    return [json.loads(Path(j.result_path).read_text()) for j in jobs]
+
+
+def _run_processes(jobs, workers: int, finished) -> None:
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        futures = {pool.submit(run_job, job): job for job in jobs}
+        for f in as_completed(futures):
+            finished(futures[f], f.result())
+
+
+def _run_dask(jobs, address, finished) -> None:
+    """`address` is a scheduler address ("tcp://host:8786") or a distributed.Client."""
+    from distributed import Client, as_completed
+
+    client = address if isinstance(address, Client) else Client(address)
+    try:
+        # pure=False: two jobs never share a key; retries survive a worker lost mid-trial
+        futures = {client.submit(run_job, job, pure=False, retries=1): job for job in jobs}
+        for f in as_completed(futures):
+            finished(futures[f], f.result())
+    finally:
+        if client is not address:
+            client.close()
