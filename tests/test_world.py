@@ -1,0 +1,103 @@
+"""The simulated world differs from the models: `world:` values and ranges reach the station
+only; friction fields set the coefficient of the contact they name."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.geometry import Role
+
+from drake_hand.experiments.trial import build_trial_diagram
+from drake_hand.hand.plant import make_hand_plant
+from drake_hand.scenario import Cylinder, ScenarioError, load_scenario
+from drake_hand.world import sample_world, station_scenario
+
+
+def test_sample_world_ranges_from_the_seed():
+    s = load_scenario(data="world: {table_friction: [0.2, 0.5], object_mass: 0.2, "
+                           "tof_noise_std_mm: [1.0, 5.0]}")
+    a = sample_world(s.world, 10000)
+    assert set(a) == {"table_friction", "object_mass", "tof_noise_std_mm"}
+    assert 0.2 <= a["table_friction"] <= 0.5 and 1.0 <= a["tof_noise_std_mm"] <= 5.0
+    assert a["object_mass"] == 0.2  # a value is a value
+    assert sample_world(s.world, 10000) == a  # the seed's draw
+    draws = [sample_world(s.world, k)["table_friction"] for k in range(200)]
+    assert len(set(draws)) == 200 and min(draws) < 0.22 and max(draws) > 0.48
+    # adding a range to one field leaves the others' draws unchanged
+    s2 = load_scenario(data="world: {table_friction: [0.2, 0.5], object_mass: [0.1, 0.3], "
+                            "tof_noise_std_mm: [1.0, 5.0]}")
+    b = sample_world(s2.world, 10000)
+    assert b["table_friction"] == a["table_friction"]
+    assert b["tof_noise_std_mm"] == a["tof_noise_std_mm"]
+    assert sample_world(load_scenario().world, 3) == {}
+
+
+@pytest.mark.parametrize("text, field", [
+    ("world: {table_friction: [0.5, 0.2]}", "world.table_friction"),
+    ("world: {table_friction: [0.1, 0.2, 0.3]}", "world.table_friction"),
+    ("world: {object_mass: 0}", "world.object_mass"),
+    ("world: {tof_glitch_probability: [0.0, 1.5]}", "world.tof_glitch_probability"),
+    ("world: {tof_cone_half_angle_deg: 45}", "world.tof_cone_half_angle_deg"),
+])
+def test_bad_world_names_the_field(text, field):
+    with pytest.raises(ScenarioError, match=field.replace(".", r"\.")):
+        load_scenario(data=text)
+
+
+def _frictions(scenario):
+    plant, sg, h, d = make_hand_plant(scenario)
+    inspector = sg.model_inspector()
+    out = {}
+    for gid in inspector.GetAllGeometryIds(Role.kProximity):
+        f = inspector.GetProximityProperties(gid).GetProperty("material", "coulomb_friction")
+        out[inspector.GetName(gid)] = f.static_friction()
+    return out
+
+
+def test_friction_fields_set_both_sides_of_the_contact():
+    f = _frictions(load_scenario(data="object: {mu_table: 0.6, mu_fingertip: 0.9}"))
+    # object-table: the feet and the table; object-pad: the object's side and both tips, so
+    # Drake's 2ab/(a+b) gives the scenario's value (before: 0.6 with the table's 0.3 gave 0.4)
+    assert f["table::table_collision"] == 0.6
+    assert all(f[f"object::object_foot{i}"] == 0.6 for i in range(4))
+    assert f["hand::left_tip_collision"] == f["hand::right_tip_collision"] == 0.9
+    assert f["object::object_side"] == 0.9
+    assert f["hand::left_link0_collision"] == 0.5  # the links keep the model's value
+
+
+def test_world_reaches_the_station_not_the_models():
+    s = load_scenario(data="world: {object_mass: 0.3, object_scale: 1.1, table_friction: 0.7, "
+                           "tof_noise_std_mm: 4.0, servo_current_limit: [0.25, 0.35]}")
+    s.estimator.num_particles = 50
+    world = sample_world(s.world, 10001)
+    st = station_scenario(s, world)
+    assert st.object.mass == 0.3 and st.object.mu_table == 0.7 and st.tof.noise_std_mm == 4.0
+    assert isinstance(st.object.shape, Cylinder)
+    assert (st.object.shape.radius, st.object.shape.height) == pytest.approx((0.044, 0.154))
+    assert 0.25 <= st.servo.current_limit <= 0.35
+    assert s.object.mass == 0.15  # the nominal scenario is not changed
+    parts = build_trial_diagram(s, world=world)
+    plant = parts.station.GetSubsystemByName("plant")
+    ctx = plant.CreateDefaultContext()
+    body = plant.GetBodyByName("object")
+    assert body.get_mass(ctx) == pytest.approx(0.3)
+    limit = plant.get_joint_actuator(plant.GetJointActuatorByName("left_motor").index())
+    assert limit.effort_limit() == pytest.approx(st.servo.current_limit * s.servo.torque_constant)
+    tof = parts.station.GetSubsystemByName("tof_sensors")
+    assert tof._cfg.noise_std_mm == 4.0
+    # the estimator and the controller keep the nominal models
+    assert parts.estimator._scenario.object.mass == 0.15
+    assert parts.estimator._radius == pytest.approx(0.04)
+    assert parts.controller._scenario.object.mu_table == 0.3
+    assert parts.controller._scenario.servo.current_limit == 0.3
+
+
+def test_world_trial_records_its_draw():
+    from drake_hand.experiments.trial import run_trial
+
+    s = load_scenario("diagrams/realistic.yaml")
+    s.estimator.sensing = "fiducial"
+    r = run_trial(s, seed=10002, progress=False, max_time=0.5)
+    assert r["world"] == sample_world(s.world, 10002) and r["world"]
+    assert r["seeds"]["world"][0] == 10002
+    np.testing.assert_allclose(r["series"]["t"][0], 0.0)
