@@ -30,3 +30,7 @@ world:
   # Tendon tension: the servo limits current, but the torque per ampere and the tendon's
   # routing friction vary; -20 % / +10 % around the model's 0.3 A.
   servo_current_limit: [0.24, 0.33]
+  # Per-sensor range offset: light crosses ~15 mm of PDMS (refractive index ~1.4) before the
+  # fingertip surface, a ~6 mm longer optical path that a calibration removes only up to a
+  # residual; each sensor draws its own offset.
+  tof_offset_mm: [-3.0, 3.0]

@@ -138,6 +138,9 @@ class ToFConfig:
     # `proximity` reports full readings; `tactile` truncates readings above d_tact_max (paper).
     mode: str = "proximity"
     d_tact_max_mm: float = 18.0
+    # Per-sensor range offset (mm, 8 entries in the station's beam order, added to the true
+    # distance before noise; empty = none): a residual calibration error.
+    offset_mm: list[float] = dc.field(default_factory=list)
     seed: int = 0
 
 
@@ -255,6 +258,8 @@ class WorldConfig:
     tof_glitch_probability: WorldValue = None
     tof_cone_half_angle_deg: WorldValue = None
     servo_current_limit: WorldValue = None  # A
+    # Per-sensor range offset (mm): a value is every sensor's; a range is drawn per sensor.
+    tof_offset_mm: WorldValue = None
 
 
 @dc.dataclass
@@ -370,6 +375,8 @@ def validate(s: Scenario) -> None:
     if t.cone_rays < 1:
         raise ScenarioError(f"tof.cone_rays must be >= 1, got {t.cone_rays}")
     _one_of("tof.mode", t.mode, ("proximity", "tactile"))
+    if t.offset_mm:
+        _length("tof.offset_mm", t.offset_mm, 8)
     _positive("tof.d_tact_max_mm", t.d_tact_max_mm)
     e = s.estimator
     _one_of("estimator.sensing", e.sensing, ("proximity", "tactile", "fiducial"))
@@ -415,6 +422,7 @@ _WORLD_BOUNDS = {
     "tof_noise_std_mm": (0.0, math.inf, True), "tof_glitch_probability": (0.0, 1.0, True),
     "tof_cone_half_angle_deg": (0.0, 45.0, True),
     "servo_current_limit": (0.0, math.inf, False),
+    "tof_offset_mm": (-math.inf, math.inf, True),
 }
 
 

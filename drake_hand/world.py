@@ -16,20 +16,28 @@ import numpy as np
 from drake_hand.scenario import Box, Capsule, Cylinder, Scenario, Sphere, WorldConfig
 
 WORLD_STREAM = 0x574F524C  # "WORL"; the same constant as experiments/seeds.py records
+NUM_SENSORS = 8
+PER_SENSOR = {"tof_offset_mm": 1}  # fields drawn per sensor -> their sub-stream
 
 
 def sample_world(world: WorldConfig, seed: int | None) -> dict:
     """{field: value} for every field that is set; ranges are drawn from `seed` (0 if None).
     Fields are drawn in declaration order, one uniform number per field whether it is a range
     or not, so adding a range to one field leaves the others' draws unchanged."""
-    rng = np.random.default_rng([0 if seed is None else int(seed), WORLD_STREAM])
+    seed = 0 if seed is None else int(seed)
+    rng = np.random.default_rng([seed, WORLD_STREAM])
     out = {}
     for f in dc.fields(world):
         u = rng.uniform()
         v = getattr(world, f.name)
         if v is None:
             continue
-        if isinstance(v, list):
+        if f.name in PER_SENSOR:  # one draw per sensor, from the field's own stream
+            lo, hi = (v, v) if not isinstance(v, list) else v
+            u8 = np.random.default_rng([seed, WORLD_STREAM, PER_SENSOR[f.name]]).uniform(
+                size=NUM_SENSORS)
+            out[f.name] = [float(lo + x * (hi - lo)) for x in u8]
+        elif isinstance(v, list):
             lo, hi = float(v[0]), float(v[1])
             out[f.name] = lo + u * (hi - lo)
         else:
@@ -70,6 +78,8 @@ def station_scenario(scenario: Scenario, values: dict) -> Scenario:
         tof.glitch_probability = values["tof_glitch_probability"]
     if "tof_cone_half_angle_deg" in values:
         tof.cone_half_angle_deg = values["tof_cone_half_angle_deg"]
+    if "tof_offset_mm" in values:
+        tof.offset_mm = list(values["tof_offset_mm"])
     if "servo_current_limit" in values:
         s.servo.current_limit = values["servo_current_limit"]
     s.world = WorldConfig()  # applied: the station's copy has no world left to draw

@@ -101,3 +101,35 @@ def test_world_trial_records_its_draw():
     assert r["world"] == sample_world(s.world, 10002) and r["world"]
     assert r["seeds"]["world"][0] == 10002
     np.testing.assert_allclose(r["series"]["t"][0], 0.0)
+
+
+def test_tof_offset_per_sensor():
+    s = load_scenario(data="world: {tof_offset_mm: [-3.0, 3.0]}")
+    w = sample_world(s.world, 10000)
+    assert len(w["tof_offset_mm"]) == 8 and len(set(w["tof_offset_mm"])) == 8
+    assert all(-3.0 <= v <= 3.0 for v in w["tof_offset_mm"])
+    assert sample_world(load_scenario(data="world: {tof_offset_mm: 2.0}").world, 1)[
+        "tof_offset_mm"] == [2.0] * 8
+    with pytest.raises(ScenarioError, match=r"tof\.offset_mm"):
+        load_scenario(data="tof: {offset_mm: [1.0, 2.0]}")
+
+
+def test_tof_offset_shifts_readings(scenario, harness_factory):
+    """A noise-free sensor reads the true distance plus its own offset."""
+    from drake_hand.hand.plant import make_hand_plant
+    from drake_hand.sensing.beams import BeamGeometry
+
+    offsets = [0.0, 1.0, 2.0, 3.0, -1.0, -2.0, -3.0, 4.0]
+    scenario.tof.offset_mm = offsets
+    plant, sg, handles, _ = make_hand_plant(scenario)
+    o, d = BeamGeometry.from_plant(plant, sg, handles).rays_from_plant(
+        plant, plant.CreateDefaultContext())
+    scenario.object.initial_xy = list((o[1] + 0.07 * d[1])[:2])  # in front of beams 0-2
+    h = harness_factory(scenario)
+    h.advance(0.05)
+    z, true = h.out("hand.tof_range_measured"), h.out("sim.tof_range_true")
+    seen = true < 150
+    assert seen.sum() >= 2, true
+    np.testing.assert_allclose(z[seen], np.round(true[seen] + np.asarray(offsets)[seen]),
+                               atol=1.0)
+    assert np.any(np.abs(z[seen] - true[seen]) > 1.5)  # the offsets are there

@@ -31,6 +31,8 @@ class ToFSensorSystem(LeafSystem):
         self._beams = beams
         self._cfg = cfg
         self._cone = np.deg2rad(cfg.cone_half_angle_deg)
+        self._offset_mm = (np.asarray(cfg.offset_mm, float) if cfg.offset_mm
+                           else np.zeros(NUM_BEAMS))
         self.DeclareAbstractInputPort("query_object", AbstractValue.Make(QueryObject()))
         full = np.full(NUM_BEAMS, 255.0)
         self._measured = self.DeclareDiscreteState(BasicVector(full))
@@ -63,7 +65,7 @@ class ToFSensorSystem(LeafSystem):
         rng = np.random.default_rng([cfg.seed, tick])
         d_mm = t * 1000.0
         z, status = readings_from_distances(
-            d_mm, rng, noise_std_mm=cfg.noise_std_mm, glitch_probability=cfg.glitch_probability,
+            d_mm + self._offset_mm, rng, noise_std_mm=cfg.noise_std_mm, glitch_probability=cfg.glitch_probability,
             min_range_mm=cfg.min_range_mm, max_range_mm=cfg.max_range_mm,
             no_target_beyond_mm=cfg.no_target_beyond_mm, mode=cfg.mode,
             d_tact_max_mm=cfg.d_tact_max_mm)
