@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from enum import Enum
 from pathlib import Path
 from typing import Optional
@@ -23,7 +22,7 @@ def _summary_lines(r: dict) -> list[str]:
         return "n/a" if v is None else fmt.format(v) + unit
 
     return [
-        f"sensing            {r['sensing']} (seed {r['seed']})",
+        f"sensing            {r['sensing']} (seed {r['seed']}, {r.get('seed_set', '?')})",
         f"success            {'yes' if r['success'] else 'no'}",
         f"avg pose error     {f(r['avg_pose_error_mm'], ' mm')}",
         f"final goal dist    {f(r['final_goal_distance_mm'], ' mm')} "
@@ -107,9 +106,9 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
     def experiment(
         scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (default: diagrams/default.yaml)."),
         trials: int = typer.Option(10, help="Trials per sensing mode (the paper ran 10), the first of the seed set."),
-        seeds: str = typer.Option("tuning", help="tuning (seeds 0-999: for choosing anything), evaluation (from 10000: for reported results only) or A:B (seeds A..B-1; then --trials is ignored)."),
+        seeds: str = typer.Option("tuning", help=SEEDS_HELP),
         sensing: str = typer.Option("fiducial,proximity,tactile", help="Comma-separated modes."),
-        out: Path = typer.Option(Path("out/experiment"), help="Output directory (trials/, replays/, figures, table.md/csv, summary.json, index.html)."),
+        out: Path = typer.Option(Path("out/experiment"), help="Output directory (trials/, replays/, figures, table.md/csv, tests.md, summary.json, index.html)."),
         replays: bool = typer.Option(True, help="Write the first trial of each mode as an HTML replay."),
         workers: int = typer.Option(1, help="Local worker processes (each builds its own Diagram)."),
         cluster: Optional[str] = typer.Option(None, help="Dask scheduler address (tcp://host:8786): run the trials on that cluster."),
@@ -119,81 +118,110 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
 
         Resumes: a trial whose result file exists for the same scenario hash and seed is not
         run again. Progress is a live bar on a terminal, a line every 5 s in a log."""
-        import os
-
-        from drake_hand.experiments.machine import machine_info, scenario_hash
-        from drake_hand.experiments.progress import progress_bar
-        from drake_hand.experiments.report import (
-            all_comparisons, plot_results, results_csv, results_table, summarize_modes,
-            tests_text, write_index)
-        from drake_hand.experiments.runner import make_jobs, pending, run_jobs
-        from drake_hand.experiments.seeds import SeedError, parse_seeds
+        from drake_hand.experiments.runner import make_jobs
 
         s = load_scenario_or_exit(scenario)
-        modes = [m.strip() for m in sensing.split(",") if m.strip()]
-        for m in modes:
-            if m not in Sensing.__members__:
-                typer.echo(f"error: --sensing: unknown mode {m!r} (proximity, tactile, fiducial)", err=True)
-                raise typer.Exit(2)
-        try:
-            seed_set = parse_seeds(seeds, trials)
-        except SeedError as e:
-            typer.echo(f"error: {e}", err=True)
-            raise typer.Exit(2)
-        if workers < 1:
-            typer.echo(f"error: --workers must be >= 1, got {workers}", err=True)
-            raise typer.Exit(2)
-        if duration is not None and duration <= 0:
-            typer.echo(f"error: --duration must be > 0, got {duration}", err=True)
-            raise typer.Exit(2)
+        modes, seed_set = _check_run_options(sensing, seeds, trials, workers, duration)
         out.mkdir(parents=True, exist_ok=True)
         jobs = make_jobs(s, modes, seed_set, out, replays=replays, max_time=duration)
-        todo = len(pending(jobs))
-        engine = (f"Dask cluster {cluster}" if cluster else
-                  f"{workers} worker processes" if workers > 1 else "this process")
-        typer.echo(f"{len(jobs)} trials ({seed_set.describe()} x {len(modes)} modes), "
-                   f"{len(jobs) - todo} already done, {todo} to run on {engine}", err=True)
-        if seed_set.name != "evaluation":
-            typer.echo(f"note: {seed_set.name} seeds: for choosing, not for reported results "
-                       "(--seeds evaluation)", err=True)
-        load_before = os.getloadavg()
-        bar = progress_bar(len(jobs), desc="experiment", unit="trials")
+        _run_and_report(jobs, s, seed_set, modes, out, workers, cluster, duration,
+                        str(scenario or "diagrams/default.yaml"), "experiment")
+
+    @app.command()
+    def generalize(
+        scenario: Optional[Path] = typer.Option(None, help="Base scenario YAML (default: diagrams/realistic.yaml, a world that differs from the models)."),
+        ranges: Optional[Path] = typer.Option(None, help="YAML of GeneralizationRanges fields (default: the ranges in drake_hand/experiments/generalization.py)."),
+        trials: int = typer.Option(20, help="Objects and tasks (one per seed) per sensing mode."),
+        seeds: str = typer.Option("tuning", help=SEEDS_HELP),
+        sensing: str = typer.Option("proximity", help="Comma-separated modes."),
+        out: Path = typer.Option(Path("out/generalization"), help="Output directory (as `experiment`)."),
+        replays: bool = typer.Option(True, help="Write the first trial of each mode as an HTML replay."),
+        workers: int = typer.Option(1, help="Local worker processes."),
+        cluster: Optional[str] = typer.Option(None, help="Dask scheduler address."),
+        duration: Optional[float] = typer.Option(None, help="Stop each trial after this much simulated time (s)."),
+    ):
+        """The generalization benchmark: an object (cylinder or box), its mass, a start and a
+        goal drawn per seed from stated ranges; success with its interval, pose error, and
+        where failures come from (estimate lost, controller stalled)."""
+        from drake_hand.experiments.generalization import load_ranges, make_generalization_jobs
+        from drake_hand.scenario import ScenarioError, default_scenario_path
+
+        base_path = scenario or default_scenario_path().parent / "realistic.yaml"
+        s = load_scenario_or_exit(base_path)
         try:
-            results = run_jobs(jobs, workers=workers, cluster=cluster, progress=bar)
-        finally:
-            bar.close()
-        machine = machine_info()
-        caption = (f"{seed_set.describe()}; {machine['cpu']}, {machine['cores']} cores; "
-                   f"commit {str(machine['git_commit'])[:10]}")
-        table = results_table(results)
-        comparisons = all_comparisons(results)
-        figures = plot_results(results, out, caption=caption)
-        (out / "table.md").write_text(table + "\n")
-        (out / "table.csv").write_text(results_csv(results))
-        test_lines = tests_text(comparisons)
-        (out / "tests.md").write_text("".join(f"- {line}\n" for line in test_lines))
-        replay_paths = {j.sensing: Path(j.replay_path) for j in jobs
-                        if j.replay_path and Path(j.replay_path).is_file()}
-        summary = {
-            "scenario": str(scenario or "diagrams/default.yaml"),
-            "scenario_hash": scenario_hash(s),
-            "scenario_hash_by_mode": {j.sensing: j.scenario_hash for j in jobs},
-            "seed_set": seed_set.name, "seeds": list(seed_set.seeds),
-            "seed_set_description": seed_set.describe(),
-            "modes": summarize_modes(results), "comparisons": comparisons,
-            "table_markdown": table, "tests": test_lines,
-            "mann_whitney_u": comparisons.get("proximity_vs_tactile", {}),
-            "machine": machine, "loadavg_before": list(load_before),
-            "loadavg_after": list(os.getloadavg()), "engine": engine,
-            "max_time": duration,
-            "figures": [p.name for p in figures],
-            "replays": {k: str(v.relative_to(out)) for k, v in replay_paths.items()},
-            "trials": [{k: v for k, v in r.items() if k != "series"} for r in results],
-        }
-        write_json(out / "summary.json", summary)
-        index = write_index(out, summary, figures, replay_paths,
-                            [Path(j.result_path) for j in jobs])
-        typer.echo(table)
-        for line in test_lines:
-            typer.echo(line)
-        typer.echo(f"wrote {index}")
+            r = load_ranges(ranges)
+        except ScenarioError as e:
+            typer.echo(f"error: {e}", err=True)
+            raise typer.Exit(2)
+        modes, seed_set = _check_run_options(sensing, seeds, trials, workers, duration)
+        out.mkdir(parents=True, exist_ok=True)
+        try:
+            jobs = make_generalization_jobs(s, r, modes, seed_set, out, replays=replays,
+                                            max_time=duration)
+        except ScenarioError as e:
+            typer.echo(f"error: a drawn task is invalid: {e} (check --ranges)", err=True)
+            raise typer.Exit(2)
+        _run_and_report(jobs, s, seed_set, modes, out, workers, cluster, duration,
+                        str(base_path), "generalization benchmark")
+
+
+SEEDS_HELP = ("tuning (seeds 0-999: for choosing anything), evaluation (from 10000: for "
+              "reported results only) or A:B (seeds A..B-1; then --trials is ignored).")
+
+
+def _check_run_options(sensing, seeds, trials, workers, duration):
+    """(modes, SeedSet), or a one-line error naming the option and exit 2."""
+    from drake_hand.experiments.seeds import SeedError, parse_seeds
+
+    modes = [m.strip() for m in sensing.split(",") if m.strip()]
+    for m in modes:
+        if m not in Sensing.__members__:
+            typer.echo(f"error: --sensing: unknown mode {m!r} (proximity, tactile, fiducial)", err=True)
+            raise typer.Exit(2)
+    try:
+        seed_set = parse_seeds(seeds, trials)
+    except SeedError as e:
+        typer.echo(f"error: {e}", err=True)
+        raise typer.Exit(2)
+    if workers < 1:
+        typer.echo(f"error: --workers must be >= 1, got {workers}", err=True)
+        raise typer.Exit(2)
+    if duration is not None and duration <= 0:
+        typer.echo(f"error: --duration must be > 0, got {duration}", err=True)
+        raise typer.Exit(2)
+    return modes, seed_set
+
+
+def _run_and_report(jobs, scenario, seed_set, modes, out, workers, cluster, duration,
+                    label, title):
+    import os
+
+    from drake_hand.experiments.machine import scenario_hash
+    from drake_hand.experiments.progress import progress_bar
+    from drake_hand.experiments.report import write_report
+    from drake_hand.experiments.runner import pending, run_jobs
+
+    todo = len(pending(jobs))
+    engine = (f"Dask cluster {cluster}" if cluster else
+              f"{workers} worker processes" if workers > 1 else "this process")
+    typer.echo(f"{len(jobs)} trials ({seed_set.describe()} x {len(modes)} modes), "
+               f"{len(jobs) - todo} already done, {todo} to run on {engine}", err=True)
+    if seed_set.name != "evaluation":
+        typer.echo(f"note: {seed_set.name} seeds: for choosing, not for reported results "
+                   "(--seeds evaluation)", err=True)
+    load_before = os.getloadavg()
+    bar = progress_bar(len(jobs), desc=title.split()[0], unit="trials")
+    try:
+        results = run_jobs(jobs, workers=workers, cluster=cluster, progress=bar)
+    finally:
+        bar.close()
+    summary = write_report(out, jobs, results, seed_set, label, scenario_hash(scenario),
+                           engine, load_before, max_time=duration, title=title)
+    typer.echo(summary["table_markdown"])
+    if summary.get("table_by_shape_markdown"):
+        typer.echo(summary["table_by_shape_markdown"])
+    for line in summary["tests"]:
+        typer.echo(line)
+    for mode, row in summary["failure_causes"].items():
+        typer.echo(f"{mode} outcomes: " + ", ".join(f"{c} {n}" for c, n in row.items() if n))
+    typer.echo(f"wrote {out / 'index.html'}")

@@ -309,6 +309,10 @@ def write_index(out_dir: Path, summary: dict, figures, replays: dict, trial_file
                   "</td>" for m in METRICS) + "</tr>"
         for mode, row in modes.items())
     tests = "".join(f"<li>{esc(line)}</li>" for line in tests_text(summary["comparisons"]))
+    tests += "".join(
+        f"<li>{esc(mode)} outcomes: "
+        + esc(", ".join(f"{c} {n}" for c, n in row.items() if n)) + "</li>"
+        for mode, row in (summary.get("failure_causes") or {}).items())
     figs = "".join(f'<p><img src="{esc(Path(p).name)}" style="max-width:100%"></p>'
                    for p in figures)
     reps = "".join(f'<li><a href="{esc(Path(p).relative_to(out_dir).as_posix())}">'
@@ -321,7 +325,7 @@ def write_index(out_dir: Path, summary: dict, figures, replays: dict, trial_file
 <style>body{{font-family:sans-serif;max-width:1100px;margin:auto}}
 table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 6px;font-size:13px}}
 </style></head><body>
-<h1>drake-hand experiment</h1>
+<h1>drake-hand {esc(summary.get('title', 'experiment'))}</h1>
 <p>{esc(summary['seed_set_description'])}; scenario {esc(summary['scenario'])}
 (hash {esc(summary['scenario_hash'][:12])}); machine {esc(str(machine.get('cpu')))},
 {esc(str(machine.get('cores')))} cores; commit {esc(str(machine.get('git_commit')))}.</p>
@@ -340,6 +344,66 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 6px;fo
     p = out_dir / "index.html"
     p.write_text(doc)
     return p
+
+
+def by_shape(results) -> list[dict]:
+    """Copies of generalization results grouped as "mode / shape" (for a per-shape table)."""
+    return [dict(r, sensing=f"{r['sensing']} / {r['task']['shape']}") for r in results
+            if r.get("task")]
+
+
+def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, base_hash: str,
+                 engine: str, load_before, max_time=None, title: str = "experiment") -> dict:
+    """Writes table.md, table.csv, tests.md, the figures, summary.json and index.html for
+    `results` (in `jobs`' order) and returns the summary."""
+    import os
+
+    from drake_hand.experiments.failures import failure_counts
+    from drake_hand.experiments.machine import machine_info
+
+    out_dir = Path(out_dir)
+    machine = machine_info()
+    caption = (f"{seed_set.describe()}; {machine['cpu']}, {machine['cores']} cores; "
+               f"commit {str(machine['git_commit'])[:10]}")
+    table = results_table(results)
+    comparisons = all_comparisons(results)
+    failures = failure_counts(results)
+    shapes = by_shape(results)
+    shape_table = results_table(shapes) if shapes else None
+    figures = plot_results(results, out_dir, caption=caption)
+    md = table + "\n"
+    if shape_table:
+        md += "\nBy shape:\n\n" + shape_table + "\n"
+    (out_dir / "table.md").write_text(md)
+    (out_dir / "table.csv").write_text(results_csv(results))
+    test_lines = tests_text(comparisons)
+    failure_lines = [f"{mode}: " + ", ".join(f"{c} {n}" for c, n in row.items() if n)
+                     for mode, row in failures.items()]
+    (out_dir / "tests.md").write_text(
+        "".join(f"- {line}\n" for line in test_lines)
+        + "\nOutcomes (experiments/failures.py):\n\n"
+        + "".join(f"- {line}\n" for line in failure_lines))
+    replay_paths = {j.sensing: Path(j.replay_path) for j in jobs
+                    if j.replay_path and Path(j.replay_path).is_file()}
+    summary = {
+        "title": title, "scenario": scenario_label, "scenario_hash": base_hash,
+        "scenario_hash_by_trial": {Path(j.result_path).stem: j.scenario_hash for j in jobs},
+        "seed_set": seed_set.name, "seeds": list(seed_set.seeds),
+        "seed_set_description": seed_set.describe(),
+        "modes": summarize_modes(results), "comparisons": comparisons,
+        "failure_causes": failures,
+        "by_shape": summarize_modes(shapes) if shapes else None,
+        "table_markdown": table, "table_by_shape_markdown": shape_table, "tests": test_lines,
+        "mann_whitney_u": comparisons.get("proximity_vs_tactile", {}),
+        "machine": machine, "loadavg_before": list(load_before),
+        "loadavg_after": list(os.getloadavg()), "engine": engine, "max_time": max_time,
+        "figures": [p.name for p in figures],
+        "replays": {k: v.relative_to(out_dir).as_posix() for k, v in replay_paths.items()},
+        "trials": [{k: v for k, v in r.items() if k != "series"} for r in results],
+    }
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    write_index(out_dir, summary, figures, replay_paths, [Path(j.result_path) for j in jobs])
+    return summary
 
 
 def load_results(paths) -> list[dict]:

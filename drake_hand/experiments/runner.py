@@ -36,6 +36,7 @@ class TrialJob:
     result_path: str
     replay_path: str | None = None  # write this trial's Meshcat replay here
     max_time: float | None = None
+    task: dict | None = None  # what the generalization benchmark drew for this seed
 
 
 def make_jobs(scenario, modes, seed_set, out_dir: Path, replays: bool = True,
@@ -97,6 +98,8 @@ def run_job(job: TrialJob) -> dict:
     result = run_trial(scenario, meshcat=meshcat, seed=job.seed, progress=False,
                        max_time=job.max_time)
     result["seed_set"] = job.seed_set
+    if job.task is not None:
+        result["task"] = job.task
     if result["scenario_hash"] != job.scenario_hash:  # the YAML round trip changed a value
         raise RuntimeError(f"scenario hash changed in the worker: {result['scenario_hash']} "
                            f"!= {job.scenario_hash}")

@@ -1,0 +1,50 @@
+"""Where an unsuccessful trial's failure came from, told apart from its recorded series.
+
+- `no_contact`: the approach never touched the object;
+- `estimate_lost`: over the trial's last `window_s` seconds the estimate was on average more
+  than `lost_mm` from the ground truth (the controller steered by a wrong pose);
+- `controller_stalled`: the estimate was good, and the object moved less than `stall_mm` over
+  the last `stall_window_s` seconds (the controller kept working without moving it);
+- `controller_other`: a good estimate and a moving object at the end (overshoot, a slow
+  approach that ran out of time, or a trial cut short by `--duration`).
+Fiducial trials (ground truth plus noise) are never `estimate_lost`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+CAUSES = ("success", "no_contact", "estimate_lost", "controller_stalled", "controller_other")
+
+
+def failure_cause(result: dict, lost_mm: float = 10.0, window_s: float = 3.0,
+                  stall_mm: float = 3.0, stall_window_s: float = 10.0) -> str:
+    if result["success"]:
+        return "success"
+    if result.get("first_contact_time_s") is None:
+        return "no_contact"
+    s = result.get("series") or {}
+    t = np.asarray(s.get("t", []), float)
+    if t.size < 2:
+        return "controller_other"
+    true = np.asarray(s["true_xy"], float).reshape(-1, 2)
+    est = np.asarray(s["est_xy"], float).reshape(-1, 2)
+    end = t[-1]
+    last = t >= end - window_s
+    err_mm = np.linalg.norm(est[last] - true[last], axis=1).mean() * 1e3
+    if result.get("sensing") != "fiducial" and err_mm > lost_mm:
+        return "estimate_lost"
+    start = np.searchsorted(t, end - stall_window_s)
+    moved_mm = np.linalg.norm(true[-1] - true[start]) * 1e3
+    if end - t[start] >= 0.9 * stall_window_s and moved_mm < stall_mm:
+        return "controller_stalled"
+    return "controller_other"
+
+
+def failure_counts(results, group_key: str = "sensing") -> dict:
+    """{group: {cause: count}} over the results (every cause listed, zeros included)."""
+    out: dict = {}
+    for r in results:
+        row = out.setdefault(r[group_key], {c: 0 for c in CAUSES})
+        row[failure_cause(r)] += 1
+    return out

@@ -1,0 +1,76 @@
+"""The generalization benchmark's draws and the failure causes told apart from a series."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drake_hand.experiments.failures import failure_cause, failure_counts
+from drake_hand.experiments.generalization import (
+    GeneralizationRanges, draw_task, load_ranges, make_generalization_jobs)
+from drake_hand.experiments.seeds import parse_seeds
+from drake_hand.scenario import Box, Cylinder, ScenarioError, load_scenario
+
+
+def test_draws_per_seed_within_the_ranges():
+    base = load_scenario("diagrams/realistic.yaml")
+    r = GeneralizationRanges()
+    tasks = [draw_task(base, r, seed) for seed in range(10000, 10060)]
+    assert draw_task(base, r, 10003)[1] == tasks[3][1]  # the seed's own draw
+    shapes = [t["shape"] for _, t in tasks]
+    assert 8 <= shapes.count("box") <= 30  # box_fraction 0.3 of 60
+    for s, t in tasks:
+        assert r.mass[0] <= s.object.mass <= r.mass[1]
+        sx, gx = s.object.initial_xy[0], s.object.goal_xy[0]
+        assert sx * gx < 0 and r.start_abs_x[0] <= abs(sx) <= r.start_abs_x[1]
+        if isinstance(s.object.shape, Box):
+            assert s.estimator.state == "xytheta"
+            assert r.box_side[0] <= s.object.shape.size[0] <= r.box_side[1]
+        else:
+            assert isinstance(s.object.shape, Cylinder)
+            assert r.cylinder_radius[0] <= s.object.shape.radius <= r.cylinder_radius[1]
+        # the world's mass spread follows the drawn mass (realistic.yaml: 0.12-0.18 of 0.15)
+        lo, hi = s.world.object_mass
+        assert lo == pytest.approx(0.8 * s.object.mass) and hi == pytest.approx(1.2 * s.object.mass)
+    assert {np.sign(s.object.initial_xy[0]) for s, _ in tasks} == {-1.0, 1.0}
+    assert base.object.mass == 0.15  # the base is not changed
+
+
+def test_jobs_carry_their_own_scenario(tmp_path):
+    base = load_scenario("diagrams/realistic.yaml")
+    jobs = make_generalization_jobs(base, GeneralizationRanges(), ["proximity"],
+                                    parse_seeds("10000:10003", 0), tmp_path)
+    assert len({j.scenario_hash for j in jobs}) == 3
+    assert all(j.task["shape"] in ("box", "cylinder") for j in jobs)
+
+
+def test_bad_ranges_file_names_the_field(tmp_path):
+    p = tmp_path / "r.yaml"
+    p.write_text("mass: [0.3, 0.1]\n")
+    with pytest.raises(ScenarioError, match="mass"):
+        load_ranges(p)
+    p.write_text("masses: [0.1, 0.3]\n")
+    with pytest.raises(ScenarioError, match="r.yaml"):
+        load_ranges(p)
+
+
+def _trial(sensing, success, est_offset_mm, moved_mm, contact=1.0, t_end=30.0):
+    t = np.arange(0.0, t_end + 1e-9, 0.1)
+    x = -0.045 + moved_mm * 1e-3 * np.clip((t - (t_end - 10)) / 10, 0, 1)
+    true = np.stack([x, np.full_like(t, 0.045)], axis=1)
+    est = true + [est_offset_mm * 1e-3, 0.0]
+    return {"sensing": sensing, "success": success, "first_contact_time_s": contact,
+            "series": {"t": t.tolist(), "true_xy": true.tolist(), "est_xy": est.tolist()}}
+
+
+def test_failure_causes_from_the_series():
+    assert failure_cause(_trial("proximity", True, 30.0, 0.0)) == "success"
+    assert failure_cause(_trial("proximity", False, 1.0, 0.0, contact=None)) == "no_contact"
+    assert failure_cause(_trial("tactile", False, 20.0, 0.5)) == "estimate_lost"
+    assert failure_cause(_trial("proximity", False, 1.0, 0.5)) == "controller_stalled"
+    assert failure_cause(_trial("proximity", False, 1.0, 20.0)) == "controller_other"
+    # ground truth is never lost: a fiducial trial that does not move stalled
+    assert failure_cause(_trial("fiducial", False, 20.0, 0.5)) == "controller_stalled"
+    counts = failure_counts([_trial("tactile", False, 20.0, 0.5),
+                             _trial("tactile", True, 1.0, 5.0)])
+    assert counts["tactile"]["estimate_lost"] == 1 and counts["tactile"]["success"] == 1
