@@ -1,17 +1,15 @@
 # drake-hand hardware driver configuration (schema: drake_hand.hardware.config.HardwareConfig).
 # Orderings: motors/servos left, right; joints/encoders/brakes left_j0..2, right_j0..2.
-# Units: rad, s, Hz; current_limit in Dynamixel units of 2.69 mA.
+# Units: rad, s, Hz. The servos' current limit and motor position limits are the scenario's
+# `servo` section (drake_hand.hardware.config.ServoConfig), shared with the simulation.
 
 # Dynamixel Protocol 2.0 bus (XM430-W350-R, current-based position mode 5).
 dynamixel_port: /dev/ttyUSB0
 baud_rate: 57600
 servo_ids: [1, 2]
-current_limit: 600          # 600 x 2.69 mA = 1.61 A
 position_p_gain: 800        # Position P Gain register (P = 800 / 128)
 motor_directions: [1, 1]    # +1 if a positive servo count winds the tendon
 motor_zero_offsets: [0.0, 0.0]   # servo angle (rad) at which the tendon is just taut
-motor_lower_limits: [0.0, 0.0]   # rad
-motor_upper_limits: [12.0, 12.0] # rad
 servo_timeout_ms: 34.0        # reply timeout (SDK default); lower with a low-latency USB adapter
 
 # Encoder / ToF / brake board (docs/board_protocol.md).

@@ -17,10 +17,13 @@ import math
 import typing
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
+
+from drake_hand.hardware.config import (ConfigError, HardwareConfig, ServoConfig,
+                                        default_config_path)
 
 
-class ScenarioError(ValueError):
+class ScenarioError(ConfigError):
     """A scenario field has a bad value; the message names the field and the value."""
 
 
@@ -88,24 +91,6 @@ class TendonConfig:
     spool_radius: float = 0.010
     # Motor angle (rad) at which the tendon becomes taut with the finger straight.
     slack: float = 0.0
-
-
-@dc.dataclass
-class ServoConfig:
-    """Dynamixel XM430-W350-R in current-based position mode (operating mode 5)."""
-
-    # Current limit (A); the servo's torque constant makes this the tendon tension limit.
-    # 0.3 A: 0.4 N m at the spool, 40 N of tendon, about 2.5 N at a pad (docs/hand_design.md).
-    current_limit: float = 0.3
-    torque_constant: float = 1.33  # N m / A (4.1 N m stall at ~3.1 A)
-    # Position loop of the servo, as an implicit PD on the spool: N m/rad, N m s/rad.
-    kp: float = 4.0
-    kd: float = 0.05
-    position_limits: list[float] = dc.field(default_factory=lambda: [-0.5, 12.0])
-    # Profile velocity (rad/s of the motor shaft; 0 = unlimited): the servo's trajectory
-    # generator moves the goal no faster than this (register 112, unit 0.229 rpm).
-    profile_velocity: float = 0.5
-    counts_per_revolution: int = 4096
 
 
 @dc.dataclass
@@ -271,6 +256,39 @@ def load_scenario(filename: str | Path | None = None, data: str | None = None) -
     return scenario
 
 
+def load_hardware_config(filename: str | Path | None = None) -> HardwareConfig:
+    """Loads and validates the driver's HardwareConfig YAML (default:
+    diagrams/hardware_config.yaml). Raises ConfigError (one line, naming the field) on unknown
+    keys, wrong types or bad values."""
+    path = Path(filename) if filename is not None else default_config_path()
+    if not path.is_file():
+        raise ConfigError(f"hardware config: file {str(path)!r} not found")
+    try:
+        cfg = yaml_load_typed(schema=HardwareConfig, filename=str(path),
+                              defaults=HardwareConfig())
+    except Exception as e:  # yaml_load_typed raises RuntimeError/TypeError/ValueError/...
+        raise ConfigError(f"hardware config {path.name}: {_explain(path, e)}") from None
+    return cfg.validate()
+
+
+def _explain(path: Path, error: Exception) -> str:
+    """One line naming the offending field: re-load the keys one at a time to find it."""
+    msg = " ".join(str(error).split())
+    try:
+        raw = yaml_load(filename=str(path))
+    except Exception:
+        return msg
+    if not isinstance(raw, dict):
+        return f"expected a mapping of fields, got {raw!r}"
+    for key, value in raw.items():
+        try:
+            yaml_load_typed(schema=HardwareConfig, data=yaml_dump({key: value}),
+                            defaults=HardwareConfig())
+        except Exception as e:
+            return f"{key} = {value!r}: {' '.join(str(e).split())}"
+    return msg
+
+
 def _first_line(e: Exception) -> str:
     return str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
 
@@ -317,11 +335,10 @@ def validate(s: Scenario) -> None:
     for i, r in enumerate(s.tendon.moment_arms):
         _positive(f"tendon.moment_arms[{i}]", r)
     _positive("tendon.spool_radius", s.tendon.spool_radius)
-    _positive("servo.current_limit", s.servo.current_limit)
-    _positive("servo.kp", s.servo.kp)
-    _length("servo.position_limits", s.servo.position_limits, 2)
-    if s.servo.position_limits[0] >= s.servo.position_limits[1]:
-        raise ScenarioError(f"servo.position_limits must be increasing, got {s.servo.position_limits}")
+    try:
+        s.servo.validate("servo")
+    except ConfigError as e:
+        raise ScenarioError(str(e)) from None
     if not 1 <= s.encoders.bits <= 16:
         raise ScenarioError(f"encoders.bits must be in 1..16, got {s.encoders.bits}")
     _positive("encoders.rate_hz", s.encoders.rate_hz)

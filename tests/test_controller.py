@@ -4,6 +4,7 @@ i.e. fiducial-like): ports, the approach phase, and MPPI near the goal."""
 import dataclasses as dc
 
 import numpy as np
+
 from drake_hand.control.controller import PHASE_MPPI, HybridMPPIController
 from drake_hand.experiments.wiring import ClosedLoop, mid_task_state
 

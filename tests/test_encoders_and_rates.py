@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from drake_hand.sensing.encoders import angle_to_counts, quantize_angle
 

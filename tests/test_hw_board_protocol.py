@@ -4,7 +4,8 @@ import struct
 
 import pytest
 from cobs import cobs
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from drake_hand.hardware import board_protocol as bp
 

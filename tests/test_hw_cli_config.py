@@ -1,13 +1,15 @@
 """HardwareConfig loading/validation and the `drake-hand driver --check` command."""
 
+import dataclasses
 import math
 
 import pytest
 from typer.testing import CliRunner
 
 from drake_hand.cli import app
-from drake_hand.hardware.config import ConfigError, HardwareConfig, load_hardware_config
 from drake_hand.emulation.emulated_hand import EmulatedHand
+from drake_hand.hardware.config import ConfigError, HardwareConfig, ServoConfig
+from drake_hand.scenario import load_hardware_config, load_scenario
 
 
 def test_shipped_config_loads():
@@ -21,7 +23,7 @@ def test_shipped_config_loads():
     ("baud_rate: 12345", "baud_rate = 12345"),
     ("servo_ids: [1]", "servo_ids"),
     ("command_timeout: -1", "command_timeout = -1"),
-    ("current_limit: abc", "current_limit = 'abc'"),
+    ("position_p_gain: abc", "position_p_gain = 'abc'"),
     ("encoder_directions: [1, 1, 1, 1, 1, 0]", "encoder_directions"),
     ("nonsense: 3", "nonsense"),
 ])
@@ -33,8 +35,24 @@ def test_bad_values_name_field_and_value(tmp_path, text, field):
 
 
 def test_replace_validates():
-    with pytest.raises(ConfigError, match=r"motor_lower_limits\[1\]"):
-        HardwareConfig().replace(motor_lower_limits=[0.0, 20.0])
+    with pytest.raises(ConfigError, match=r"motor_zero_offsets\[1\]"):
+        HardwareConfig().replace(motor_zero_offsets=[0.0, float("nan")])
+
+
+@pytest.mark.parametrize("field, value", [
+    ("position_limits", [0.0, -1.0]), ("position_limits", [0.0]), ("current_limit", 0.0),
+    ("current_limit", 4.0), ("kd", -0.1), ("kp", float("inf"))])
+def test_servo_config_names_field_and_value(field, value):
+    with pytest.raises(ConfigError, match=rf"servo\.{field}"):
+        dataclasses.replace(ServoConfig(), **{field: value}).validate()
+
+
+def test_driver_and_simulation_share_the_servo_limits():
+    """One home: the driver writes the scenario's current limit (A) to the Current Limit
+    register and clamps to the scenario's motor position limits."""
+    s = load_scenario()
+    assert s.servo == ServoConfig()
+    assert ServoConfig(current_limit=0.3).current_limit_units == round(0.3 / 2.69e-3)
 
 
 def test_cli_bad_config_is_one_line_no_traceback(tmp_path):

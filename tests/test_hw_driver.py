@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from drake_hand.emulation.board_emulator import BoardEmulator, angles_to_counts
-from drake_hand.hardware.config import HardwareConfig
+from drake_hand.emulation.servo_emulator import RAD_PER_COUNT, ServoEmulator
+from drake_hand.hardware.config import HardwareConfig, ServoConfig
 from drake_hand.hardware.driver import HandDriver, counts_to_joint_angles
 from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
-from drake_hand.emulation.servo_emulator import RAD_PER_COUNT, ServoEmulator
 
 SAFE = [1, 0, 1, 0, 1, 0]
 
@@ -20,10 +20,9 @@ def rig(tmp_path):
     servos = ServoEmulator(ids=(1, 2), link_path=tmp_path / "dxl").start()
     board = BoardEmulator(link_path=tmp_path / "board").start()
     cfg = HardwareConfig(dynamixel_port=servos.path, board_port=board.path, servo_timeout_ms=50.0,
-                         safe_brakes=SAFE, motor_upper_limits=[6.0, 6.0],
-                         board_reconnect_min=0.05, board_reconnect_max=0.2)
+                         safe_brakes=SAFE, board_reconnect_min=0.05, board_reconnect_max=0.2)
     lc = lcm.LCM("memq://")
-    drv = HandDriver(cfg, lc)
+    drv = HandDriver(cfg, lc, servo=ServoConfig(position_limits=[0.0, 6.0]))
     statuses = []
     lc.subscribe(cfg.status_channel, lambda ch, data: statuses.append(hand_status_t.decode(data)))
     drv.start()

@@ -6,14 +6,12 @@ import time
 
 import numpy as np
 import pytest
-from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hand.hardware.driver import HandDriver
-from drake_hand.station.hardware_interface import MakeHardwareInterface, status_state
-from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
 from drake_hand.emulation.rig import EmulatedRig
+from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
+from drake_hand.station.hardware_interface import MakeHardwareInterface, status_state
 
 
 class EndToEnd:
@@ -136,7 +134,11 @@ def _estimator_available():
 @pytest.mark.skipif(not _estimator_available(),
                     reason="drake_hand.estimation.particle_filter does not import yet")
 def test_replayed_log_matches_live_estimate(scenario, tmp_path):
-    from drake_hand.experiments.replay import read_status_log, replay_log, write_status_log
+    from drake_hand.experiments.replay import (
+        read_status_log,
+        replay_log,
+        write_status_log,
+    )
 
     scenario.estimator.num_particles = 200
     rig = EndToEnd(scenario, tmp_path, estimator=True)

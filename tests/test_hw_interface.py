@@ -5,7 +5,9 @@ import pytest
 from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 
+from drake_hand.emulation.rig import DrakeLcmAdapter
 from drake_hand.hardware.config import HardwareConfig
+from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
 from drake_hand.station.hardware_interface import (
     FAULT_FLAGS,
     HARDWARE_ONLY_PORTS,
@@ -13,8 +15,6 @@ from drake_hand.station.hardware_interface import (
     describe_status,
     status_state,
 )
-from drake_hand.emulation.rig import DrakeLcmAdapter
-from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
 from drake_hand.station.station import MakeHandStation
 
 

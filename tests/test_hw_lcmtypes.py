@@ -1,6 +1,5 @@
 """The committed lcm-gen output matches a fresh regeneration byte for byte."""
 
-import filecmp
 
 from drake_hand.hardware.lcmtypes import regenerate as regen
 from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t

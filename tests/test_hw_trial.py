@@ -10,11 +10,9 @@ import time
 
 import numpy as np
 import pytest
-from pydrake.lcm import DrakeLcm
 
-from drake_hand.hardware.driver import HandDriver
-from drake_hand.emulation.servo_emulator import counts_to_rad
 from drake_hand.emulation.rig import EmulatedRig
+from drake_hand.emulation.servo_emulator import counts_to_rad
 from drake_hand.station.brakes import StationSimulator
 
 

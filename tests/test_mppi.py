@@ -6,9 +6,16 @@ import dataclasses as dc
 import numpy as np
 import pytest
 
-from drake_hand.control.mppi import (HybridMPPI, MPPIParams, config_costs_from_samples,
-                                     sample_sequences, select_configuration, shift,
-                                     trajectory_cost, weighted_average)
+from drake_hand.control.mppi import (
+    HybridMPPI,
+    MPPIParams,
+    config_costs_from_samples,
+    sample_sequences,
+    select_configuration,
+    shift,
+    trajectory_cost,
+    weighted_average,
+)
 from drake_hand.control.rollout import BRAKE_CONFIGS
 from drake_hand.scenario import load_scenario
 

@@ -16,10 +16,13 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hand.hand.grasp import preset_grasp
+from drake_hand.estimation.particle_filter import (
+    ParticleFilterEstimator,
+    make_estimator,
+)
 from drake_hand.experiments.bench import GraspData
 from drake_hand.experiments.wiring import add_estimator
-from drake_hand.estimation.particle_filter import ParticleFilterEstimator, make_estimator
+from drake_hand.hand.grasp import preset_grasp
 from drake_hand.scenario import load_scenario
 from drake_hand.station.brakes import StationSimulator
 from drake_hand.station.scripted import add_schedule, approach_schedule

@@ -6,7 +6,11 @@ import numpy as np
 import pytest
 
 from drake_hand.hand.grasp import preset_grasp
-from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, PlanarHandKinematics
+from drake_hand.hand.kinematics import (
+    PAD_RADIUS,
+    FingertipKinematics,
+    PlanarHandKinematics,
+)
 from drake_hand.scenario import load_scenario
 
 

@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_hand.hand.plant import add_hand_plant, object_pose
+from drake_hand.sensing.beams import BeamGeometry
+from drake_hand.sensing.tof_system import ToFSensorSystem
 from drake_hand.sensing.vl6180x import (
     STATUS_NO_TARGET,
     STATUS_UNDERFLOW,
     readings_from_distances,
     tactile_truncate,
 )
-from drake_hand.hand.plant import add_hand_plant, object_pose
-from drake_hand.sensing.beams import BeamGeometry
-from drake_hand.sensing.tof_system import ToFSensorSystem
 
 
 def _sensor_at(scenario, object_xy):

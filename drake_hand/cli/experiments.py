@@ -43,7 +43,8 @@ def _hardware_trial(s, meshcat, duration, html=None):
     URL; waits for its status before the trial's clock starts.
     """
     from drake_hand.experiments.trial import run_hardware_trial, wait_for_status
-    from drake_hand.hardware.config import ConfigError, load_hardware_config
+    from drake_hand.hardware.config import ConfigError
+    from drake_hand.scenario import load_hardware_config
     from drake_hand.station.hardware_interface import describe_status, make_drake_lcm
 
     if s.estimator.sensing == "fiducial":
@@ -114,7 +115,11 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         """The paper's experiment: trials per mode, Table I, U tests, figures, replays."""
         from tqdm import tqdm
 
-        from drake_hand.experiments.report import plot_results, results_table, significance
+        from drake_hand.experiments.report import (
+            plot_results,
+            results_table,
+            significance,
+        )
         from drake_hand.experiments.trial import run_trial
 
         s = load_scenario_or_exit(scenario)

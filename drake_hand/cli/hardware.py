@@ -9,7 +9,8 @@ from typing import Optional
 import numpy as np
 import typer
 
-from drake_hand.hardware.config import ConfigError, HardwareConfig, load_hardware_config
+from drake_hand.hardware.config import ConfigError, HardwareConfig
+from drake_hand.scenario import load_hardware_config
 
 
 def _fail(message: str, code: int = 1) -> None:
@@ -105,14 +106,19 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         lcm_url: Optional[str] = typer.Option(None, help='LCM URL ("" = LCM default).'),
         config: Optional[Path] = typer.Option(None, help="HardwareConfig YAML "
                                               "(default: diagrams/hardware_config.yaml)."),
+        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML whose servo section "
+                                                "(current limit, motor position limits) the "
+                                                "driver applies (default: diagrams/default.yaml)."),
         check: bool = typer.Option(False, "--check", help="Ping every device and exit."),
     ) -> None:
         """Run the hand hardware driver: servos + board <-> LCM HAND_STATUS / HAND_COMMAND."""
+        from drake_hand.cli.common import load_scenario_or_exit
         from drake_hand.hardware.driver import HandDriver
         from drake_hand.hardware.servo_bus import ServoBusError
 
         cfg = _load(config, dynamixel_port=dynamixel_port, board_port=board_port,
                     lcm_url=lcm_url)
+        servo = load_scenario_or_exit(scenario).servo
         if check:
             problems = check_devices(cfg)
             if problems:
@@ -120,7 +126,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             typer.echo("all devices found")
             return
         _sigterm_as_interrupt()
-        drv = HandDriver(cfg, _make_lcm(cfg.lcm_url))
+        drv = HandDriver(cfg, _make_lcm(cfg.lcm_url), servo=servo)
         try:
             drv.start()
         except ServoBusError as e:
@@ -142,7 +148,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         physics: str = typer.Option("sim", help="sim: the simulated station moves the emulated "
                                     "hand; internal: servos track goals, board reports fixed "
                                     "values."),
-        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML for --physics sim "
+        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML: the simulated world "
+                                                "(--physics sim) and the driver's servo section "
                                                 "(default: diagrams/default.yaml)."),
         realtime_rate: float = typer.Option(1.0, help="Simulated s per wall s (--physics sim)."),
         html: Optional[Path] = typer.Option(None, help="On exit, write a Meshcat replay of the "
@@ -151,20 +158,21 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                                                  "(default: until Ctrl-C)."),
     ) -> None:
         """Emulate the servos and the board on pseudo-terminals until Ctrl-C (or --duration)."""
-        from drake_hand.hardware.driver import HandDriver
         from drake_hand.emulation.emulated_hand import EmulatedHand
+        from drake_hand.hardware.driver import HandDriver
 
         if physics not in ("sim", "internal"):
             _fail(f"--physics {physics!r}: expected 'sim' or 'internal'", 2)
         if html is not None and physics != "sim":
             _fail("--html needs --physics sim", 2)
+        from drake_hand.cli.common import load_scenario_or_exit
+
         cfg = _load(config)
+        scn = load_scenario_or_exit(scenario)
         sim_physics = meshcat = None
         if physics == "sim":
-            from drake_hand.cli.common import load_scenario_or_exit
             from drake_hand.emulation.sim_physics import SimulatedHandPhysics
 
-            scn = load_scenario_or_exit(scenario)
             if html is not None:
                 from pydrake.geometry import Meshcat
 
@@ -188,7 +196,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
 
                 cfg = cfg.replace(dynamixel_port=hand.dynamixel_port, board_port=hand.board_port,
                                   lcm_url=lcm_url)
-                drv = HandDriver(cfg, _make_lcm(cfg.lcm_url))
+                drv = HandDriver(cfg, _make_lcm(cfg.lcm_url), servo=scn.servo)
                 drv.start()
                 typer.echo(f"driver running on LCM {lcm_url or '(default)'}")
                 drv_thread = threading.Thread(target=drv.run, args=(duration,), daemon=True)

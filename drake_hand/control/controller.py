@@ -39,8 +39,12 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_hand.control.mppi import HybridMPPI, MPPIParams, shift
 from drake_hand.control.rollout import BRAKE_CONFIGS, NUM_CONFIGS, RolloutEngine
-from drake_hand.hand.grasp import (brake_sequence_to, motor_angles_for, preset_grasp,
-                                   stage_durations)
+from drake_hand.hand.grasp import (
+    brake_sequence_to,
+    motor_angles_for,
+    preset_grasp,
+    stage_durations,
+)
 from drake_hand.hand.kinematics import FingertipKinematics, pad_gaps
 from drake_hand.scenario import Scenario
 

@@ -21,9 +21,13 @@ from pydrake.common import Parallelism
 from pydrake.systems.analysis import BatchEvalUniquePeriodicDiscreteUpdate
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hand.hand.kinematics import PlanarHandKinematics, pad_gaps, yaw_from_quaternion
-from drake_hand.scenario import Scenario
+from drake_hand.hand.kinematics import (
+    PlanarHandKinematics,
+    pad_gaps,
+    yaw_from_quaternion,
+)
 from drake_hand.hand.plant import add_hand_plant, object_pose
+from drake_hand.scenario import Scenario
 
 NUM_CONFIGS = 9
 

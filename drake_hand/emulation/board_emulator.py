@@ -17,15 +17,14 @@ import math
 import random
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
 
-from drake_hand.hardware import board_protocol as bp
 from drake_hand.emulation.pty_port import PtyPort
+from drake_hand.hardware import board_protocol as bp
 
-ENCODER_COUNTS_PER_REV = 4096
 
 
 def angles_to_counts(angles_rad: Sequence[float], zero_offsets: Sequence[int] = (0,) * 6,
@@ -34,8 +33,8 @@ def angles_to_counts(angles_rad: Sequence[float], zero_offsets: Sequence[int] = 
     4096). The inverse of the driver's conversion with the same offsets and directions."""
     a = np.asarray(angles_rad, float)
     c = np.asarray(zero_offsets) + np.asarray(directions) * np.round(
-        a * ENCODER_COUNTS_PER_REV / (2 * math.pi))
-    return tuple(int(x) for x in np.mod(c, ENCODER_COUNTS_PER_REV))
+        a * bp.ENCODER_COUNTS_PER_REV / (2 * math.pi))
+    return tuple(int(x) for x in np.mod(c, bp.ENCODER_COUNTS_PER_REV))
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from drake_hand.emulation.sim_physics import SimulatedHandPhysics
 from drake_hand.hardware.config import HardwareConfig
 from drake_hand.hardware.driver import HandDriver
 
+
 class DrakeLcmAdapter:
     """The subset of the python ``lcm.LCM`` API that HandDriver uses, on top of a DrakeLcm.
 
@@ -81,7 +82,7 @@ class EmulatedRig:
         self.physics.start()
         self.lcm = DrakeLcm(lcm_url)
         self.bus = DrakeLcmAdapter(self.lcm)
-        self.driver = HandDriver(self.cfg, self.bus)
+        self.driver = HandDriver(self.cfg, self.bus, servo=scenario.servo)
         self.driver.start()
 
     def run_paced(self, seconds: float, advance, until=None, step_driver: bool = True,

@@ -29,9 +29,9 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_hand.emulation.board_emulator import BoardSample, angles_to_counts
-from drake_hand.hardware.config import HardwareConfig
 from drake_hand.emulation.servo_emulator import ServoPhysicsOutput
 from drake_hand.hand.plant import JOINT_NAMES, MOTOR_NAMES
+from drake_hand.hardware.config import HardwareConfig
 from drake_hand.station.brakes import StationSimulator
 from drake_hand.station.station import MakeHandStation, add_constant_commands
 

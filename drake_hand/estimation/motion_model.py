@@ -24,7 +24,6 @@ Two details keep it honest and cheap:
 from __future__ import annotations
 
 import numpy as np
-
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_hand.hand.kinematics import yaw_from_quaternion

@@ -42,6 +42,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from drake_hand.estimation.motion_model import ObjectMotionModel
 from drake_hand.estimation.pf_core import (
     beam_log_likelihood,
     effective_sample_size,
@@ -50,7 +51,6 @@ from drake_hand.estimation.pf_core import (
     validate_readings,
     weighted_mean_cov,
 )
-from drake_hand.estimation.motion_model import ObjectMotionModel
 from drake_hand.estimation.sensor_model import PENETRATION_TOLERANCE, BeamSensorModel
 from drake_hand.hand.kinematics import planar_radius
 from drake_hand.scenario import Scenario

@@ -12,13 +12,12 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Sphere
-from pydrake.perception import PointCloud
 from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.perception import PointCloud
 from pydrake.systems.framework import LeafSystem
 
-from drake_hand.hand.models import object_half_height
+from drake_hand.hand.models import object_geometry, object_half_height
 from drake_hand.scenario import Scenario
-from drake_hand.hand.models import object_geometry
 from drake_hand.station.visualization import ESTIMATE_RGBA, PARTICLE_RGBA
 
 __all__ = ["EstimatorVisualizer", "add_estimator_visualization"]

@@ -12,8 +12,6 @@ the hand, object, goal and live beams are drawn by the station's own Meshcat lay
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
@@ -28,9 +26,10 @@ STOP_BUTTON = "Stop teleop"
 
 
 class MeshcatTeleop(LeafSystem):
-    """Outputs ``motor_position_command`` (2) and ``brake_command`` (6) from Meshcat sliders."""
+    """Outputs ``motor_position_command`` (2) and ``brake_command`` (6) from Meshcat sliders;
+    the motor sliders span ``motor_limits`` (rad, the scenario's servo.position_limits)."""
 
-    def __init__(self, meshcat, motor_limits=(-0.5, 12.0), initial_motor=(0.0, 0.0),
+    def __init__(self, meshcat, motor_limits, initial_motor=(0.0, 0.0),
                  initial_brakes=(1,) * 6, motor_step: float = 0.01):
         super().__init__()
         self._meshcat = meshcat

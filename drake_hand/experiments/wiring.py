@@ -29,7 +29,11 @@ from drake_hand.hand.grasp import motor_angles_for, preset_grasp
 from drake_hand.hand.plant import JOINT_NAMES, MOTOR_NAMES, object_pose
 from drake_hand.scenario import Scenario
 from drake_hand.station.brakes import StationSimulator
-from drake_hand.station.station import MakeHandStation, add_constant_commands, connect_commands
+from drake_hand.station.station import (
+    MakeHandStation,
+    add_constant_commands,
+    connect_commands,
+)
 
 
 @dc.dataclass

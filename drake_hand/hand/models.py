@@ -45,7 +45,9 @@ OBJECT_RGBA = (0.1, 0.75, 0.2, 1.0)  # the ground-truth object is drawn green
 
 def object_geometry(shape):
     """The pydrake Shape of a scenario object shape (object frame at its centre)."""
-    from pydrake.geometry import Box as DBox, Capsule as DCapsule, Cylinder as DCylinder
+    from pydrake.geometry import Box as DBox
+    from pydrake.geometry import Capsule as DCapsule
+    from pydrake.geometry import Cylinder as DCylinder
     from pydrake.geometry import Sphere as DSphere
 
     if isinstance(shape, Cylinder):

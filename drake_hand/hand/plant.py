@@ -19,7 +19,13 @@ from pydrake.multibody.plant import (
 )
 from pydrake.multibody.tree import FixedOffsetFrame, PdControllerGains
 
-from drake_hand.hand.models import HAND_URL, TABLE_URL, make_parser, object_half_height, object_sdf
+from drake_hand.hand.models import (
+    HAND_URL,
+    TABLE_URL,
+    make_parser,
+    object_half_height,
+    object_sdf,
+)
 from drake_hand.scenario import Scenario
 
 SIDES = ("left", "right")

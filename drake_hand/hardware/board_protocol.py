@@ -23,6 +23,7 @@ from crc import Calculator, Crc16
 PROTOCOL_VERSION = 1
 DELIMITER = b"\x00"
 NUM_ENCODERS = 6
+ENCODER_COUNTS_PER_REV = 4096  # the AEAT-8800 joint encoders are 12-bit absolute
 NUM_TOF = 8
 NUM_BRAKES = 6
 #: Largest decoded payload accepted (version + type + body + CRC), bytes.

@@ -1,21 +1,19 @@
-"""Hardware driver configuration (``diagrams/hardware_config.yaml``).
+"""The hardware's configuration: the servos (`ServoConfig`, the scenario's `servo` section, read
+by the simulation and the driver alike) and the driver's devices (`HardwareConfig`,
+``diagrams/hardware_config.yaml``).
 
-Load with ``load_hardware_config(filename)`` (uses ``pydrake.common.yaml.yaml_load_typed``; unknown
-keys raise) and check with ``HardwareConfig.validate()``, which raises ``ConfigError`` naming the
-field and the value. Orderings follow docs/architecture.md (joints/brakes left_j0..right_j2,
-motors left, right).
+Both are plain dataclasses; `validate()` raises `ConfigError` naming the field and the value.
+YAML loading (``yaml_load_typed``) lives in `drake_hand.scenario` (this package imports no
+pydrake). Orderings follow docs/architecture.md (joints/brakes left_j0..right_j2, motors left,
+right).
 """
-
-
 
 import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-AMP_PER_CURRENT_UNIT = 2.69e-3  # XM430-W350 Current Limit / Present Current unit, A
-VALID_BAUD_RATES = {9600: 0, 57600: 1, 115200: 2, 1_000_000: 3, 2_000_000: 4, 3_000_000: 5,
-                    4_000_000: 6, 4_500_000: 7}
+from drake_hand.hardware import xm430
 
 
 def default_config_path() -> Path:
@@ -27,6 +25,71 @@ def default_config_path() -> Path:
 
 class ConfigError(ValueError):
     """A configuration value is invalid; the message names the field and the value."""
+
+
+def _finite(name: str, value, lo: float = -math.inf, lo_open: bool = False) -> None:
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if not ok or value < lo or (lo_open and value == lo):
+        what = "a finite number" if lo == -math.inf else (
+            f"a finite number {'>' if lo_open else '>='} {lo:g}")
+        raise ConfigError(f"{name} = {value!r}: must be {what}")
+
+
+@dataclass
+class ServoConfig:
+    """The two Dynamixel XM430-W350-R servos in current-based position mode (operating mode 5),
+    as the simulation models them and the driver configures them. Motor angles in rad of the
+    motor shaft (winding = positive); currents in A.
+    """
+
+    # Current limit (A): with the torque constant, the tendon tension limit. 0.3 A: 0.4 N m at
+    # the spool, 40 N of tendon, about 2.5 N at a pad (docs/hand_design.md). The driver writes
+    # it to the Current Limit register.
+    current_limit: float = 0.3
+    torque_constant: float = 1.33  # N m / A (4.1 N m stall at ~3.1 A)
+    # Position loop of the servo, as an implicit PD on the spool: N m/rad, N m s/rad.
+    kp: float = 4.0
+    kd: float = 0.05
+    # Motor position limits (rad): the station clamps goals to them, the controller samples
+    # within them and the driver clamps commands to them (and reports the clamp).
+    position_limits: list[float] = field(default_factory=lambda: [-0.5, 12.0])
+    # Profile velocity (rad/s of the motor shaft; 0 = unlimited): the servo's trajectory
+    # generator moves the goal no faster than this (register 112, unit 0.229 rpm).
+    profile_velocity: float = 0.5
+    counts_per_revolution: int = xm430.COUNTS_PER_REV
+
+    @property
+    def current_limit_units(self) -> int:
+        """The Current Limit register value (units of 2.69 mA) for `current_limit`."""
+        return max(1, min(xm430.CURRENT_LIMIT_MAX,
+                          round(self.current_limit / xm430.AMP_PER_CURRENT_UNIT)))
+
+    def validate(self, prefix: str = "servo") -> "ServoConfig":
+        """Raise ConfigError naming the first bad field (as `{prefix}.field`); returns self."""
+        amps_max = xm430.CURRENT_LIMIT_MAX * xm430.AMP_PER_CURRENT_UNIT
+        _finite(f"{prefix}.current_limit", self.current_limit, 0.0, lo_open=True)
+        if self.current_limit > amps_max:
+            raise ConfigError(f"{prefix}.current_limit = {self.current_limit!r}: must be at "
+                              f"most {amps_max:.2f} A (the XM430's Current Limit)")
+        _finite(f"{prefix}.torque_constant", self.torque_constant, 0.0, lo_open=True)
+        _finite(f"{prefix}.kp", self.kp, 0.0, lo_open=True)
+        _finite(f"{prefix}.kd", self.kd, 0.0)
+        _finite(f"{prefix}.profile_velocity", self.profile_velocity, 0.0)
+        lim = self.position_limits
+        if not isinstance(lim, list) or len(lim) != 2:
+            raise ConfigError(f"{prefix}.position_limits = {lim!r}: must be [lower, upper]")
+        bound = xm430.MULTI_TURN_LIMIT * xm430.RAD_PER_COUNT
+        for i, v in enumerate(lim):
+            _finite(f"{prefix}.position_limits[{i}]", v)
+            if abs(v) > bound:
+                raise ConfigError(f"{prefix}.position_limits[{i}] = {v!r}: must be within "
+                                  f"+-{bound:.4g} rad (the XM430's multi-turn range)")
+        if lim[0] >= lim[1]:
+            raise ConfigError(f"{prefix}.position_limits = {lim!r}: must be increasing")
+        if self.counts_per_revolution < 1:
+            raise ConfigError(f"{prefix}.counts_per_revolution = "
+                              f"{self.counts_per_revolution!r}: must be >= 1")
+        return self
 
 
 @dataclass
@@ -41,12 +104,9 @@ class HardwareConfig:
     dynamixel_port: str = "/dev/ttyUSB0"
     baud_rate: int = 57600
     servo_ids: list[int] = field(default_factory=lambda: [1, 2])  # left, right
-    current_limit: int = 600  # raw units of 2.69 mA (600 = 1.61 A); 0..1193
     position_p_gain: int = 800  # raw Position P Gain (P = value / 128)
     motor_directions: list[int] = field(default_factory=lambda: [1, 1])  # +1/-1, winding = +
     motor_zero_offsets: list[float] = field(default_factory=lambda: [0.0, 0.0])  # rad at servo 0
-    motor_lower_limits: list[float] = field(default_factory=lambda: [0.0, 0.0])  # rad
-    motor_upper_limits: list[float] = field(default_factory=lambda: [12.0, 12.0])  # rad
     servo_timeout_ms: float = 34.0  # reply timeout, ms (SDK default 2 x 16 ms USB latency + 2)
 
     # Board
@@ -73,11 +133,6 @@ class HardwareConfig:
     # while stale the interface holds the motors at their last measured positions, brakes on.
     status_max_age: float = 0.2
 
-    @property
-    def current_limit_amps(self) -> float:
-        """Current limit in A."""
-        return self.current_limit * AMP_PER_CURRENT_UNIT
-
     def validate(self) -> "HardwareConfig":
         """Raise ConfigError naming the first bad field and its value; returns self."""
 
@@ -95,26 +150,24 @@ class HardwareConfig:
                 bad(name, getattr(self, name), "must not be empty")
         if self.status_channel == self.command_channel:
             bad("command_channel", self.command_channel, "must differ from status_channel")
-        if self.baud_rate not in VALID_BAUD_RATES:
-            bad("baud_rate", self.baud_rate, f"not a Dynamixel baud rate {sorted(VALID_BAUD_RATES)}")
+        if self.baud_rate not in xm430.BAUD_RATES:
+            bad("baud_rate", self.baud_rate, f"not a Dynamixel baud rate {sorted(xm430.BAUD_RATES)}")
         if self.board_baud <= 0:
             bad("board_baud", self.board_baud, "must be positive")
         ids = vec("servo_ids", 2)
         if len(set(ids)) != 2 or not all(0 <= i <= 252 for i in ids):
             bad("servo_ids", ids, "must be two distinct IDs in 0..252")
-        if not 0 < self.current_limit <= 1193:
-            bad("current_limit", self.current_limit, "must be in 1..1193 (units of 2.69 mA)")
-        if not 0 <= self.position_p_gain <= 16383:
-            bad("position_p_gain", self.position_p_gain, "must be in 0..16383")
+        if not 0 <= self.position_p_gain <= xm430.POSITION_P_GAIN_MAX:
+            bad("position_p_gain", self.position_p_gain,
+                f"must be in 0..{xm430.POSITION_P_GAIN_MAX}")
         for name, n in (("motor_directions", 2), ("encoder_directions", 6)):
             if any(d not in (1, -1) for d in vec(name, n)):
                 bad(name, getattr(self, name), "each must be +1 or -1")
-        vec("motor_zero_offsets", 2)
+        for i, v in enumerate(vec("motor_zero_offsets", 2)):
+            _finite(f"hardware config: motor_zero_offsets[{i}]", v)
         if any(not 0 <= c < 4096 for c in vec("encoder_zero_offsets", 6)):
             bad("encoder_zero_offsets", self.encoder_zero_offsets, "each must be in 0..4095")
-        for lo_name, hi_name, n, bound in (
-                ("motor_lower_limits", "motor_upper_limits", 2, 256 * 2 * math.pi),
-                ("joint_lower_limits", "joint_upper_limits", 6, math.pi)):
+        for lo_name, hi_name, n, bound in (("joint_lower_limits", "joint_upper_limits", 6, math.pi),):
             lo, hi = vec(lo_name, n), vec(hi_name, n)
             for i in range(n):
                 if not math.isfinite(lo[i]) or abs(lo[i]) > bound:
@@ -138,41 +191,3 @@ class HardwareConfig:
     def replace(self, **changes) -> "HardwareConfig":
         """A validated copy with some fields changed."""
         return dataclasses.replace(self, **changes).validate()
-
-
-def load_hardware_config(filename: str | Path | None = None) -> HardwareConfig:
-    """Load and validate a HardwareConfig YAML (default: diagrams/hardware_config.yaml).
-
-    Raises ConfigError (one line, naming the field) on unknown keys, wrong types or bad values.
-    """
-    from pydrake.common.yaml import yaml_load_typed
-
-    path = Path(filename) if filename is not None else default_config_path()
-    if not path.is_file():
-        raise ConfigError(f"hardware config: file {str(path)!r} not found")
-    try:
-        cfg = yaml_load_typed(schema=HardwareConfig, filename=str(path),
-                              defaults=HardwareConfig())
-    except Exception as e:  # yaml_load_typed raises RuntimeError/TypeError/ValueError/...
-        raise ConfigError(f"hardware config {path.name}: {_explain(path, e)}") from None
-    return cfg.validate()
-
-
-def _explain(path: Path, error: Exception) -> str:
-    """One line naming the offending field: re-load the keys one at a time to find it."""
-    from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
-
-    msg = " ".join(str(error).split())
-    try:
-        raw = yaml_load(filename=str(path))
-    except Exception:
-        return msg
-    if not isinstance(raw, dict):
-        return f"expected a mapping of fields, got {raw!r}"
-    for key, value in raw.items():
-        try:
-            yaml_load_typed(schema=HardwareConfig, data=yaml_dump({key: value}),
-                            defaults=HardwareConfig())
-        except Exception as e:
-            return f"{key} = {value!r}: {' '.join(str(e).split())}"
-    return msg

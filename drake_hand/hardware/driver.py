@@ -28,11 +28,15 @@ import lcm as lcm_module
 import numpy as np
 
 from drake_hand.hardware.board_link import BoardLink
-from drake_hand.hardware.config import HardwareConfig
+from drake_hand.hardware.board_protocol import ENCODER_COUNTS_PER_REV
+from drake_hand.hardware.config import HardwareConfig, ServoConfig
 from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
-from drake_hand.hardware.servo_bus import ServoBus, ServoBusError, describe_hardware_error
+from drake_hand.hardware.servo_bus import (
+    ServoBus,
+    ServoBusError,
+    describe_hardware_error,
+)
 
-ENCODER_COUNTS_PER_REV = 4096
 
 
 def counts_to_joint_angles(counts, zero_offsets, directions) -> np.ndarray:
@@ -67,17 +71,20 @@ class HandDriver:
     """Servos + board <-> LCM. Use ``start()`` then ``step()`` repeatedly (or ``run()``)."""
 
     def __init__(self, config: HardwareConfig, lc: lcm_module.LCM,
+                 servo: ServoConfig | None = None,
                  servo_bus: ServoBus | None = None, board_link: BoardLink | None = None,
                  clock: Callable[[], float] = time.monotonic,
                  wall_clock: Callable[[], float] = time.time):
+        """`servo`: the scenario's servo section (current limit, motor position limits);
+        default `ServoConfig()`, the default scenario's."""
         self.cfg = config.validate()
+        self.servo = (servo or ServoConfig()).validate()
         self.lc = lc
         self.servos = servo_bus if servo_bus is not None else make_servo_bus(config)
         self.board = board_link if board_link is not None else make_board_link(config)
         self.clock = clock
         self.wall_clock = wall_clock
-        self.motor_lower = np.asarray(config.motor_lower_limits, float)
-        self.motor_upper = np.asarray(config.motor_upper_limits, float)
+        self.motor_lower, self.motor_upper = (float(v) for v in self.servo.position_limits)
         self.safe_brakes = np.asarray(config.safe_brakes, int)
         self._command: _Command | None = None
         self.commands_received = 0
@@ -103,7 +110,7 @@ class HandDriver:
         cfg = self.cfg
         self.servos.open()
         self.servos.check()
-        self.servos.configure(cfg.current_limit, cfg.position_p_gain)
+        self.servos.configure(self.servo.current_limit_units, cfg.position_p_gain)
         state = self.servos.read_state()
         if not state.ok.all():
             missing = [i for i, ok in zip(self.servos.ids, state.ok) if not ok]

@@ -11,26 +11,35 @@ nothing here raises during normal operation except ``open()`` / ``check()``.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
-from dynamixel_sdk import (COMM_SUCCESS, GroupSyncRead, GroupSyncWrite, PacketHandler,
-                           PortHandler)
+from dynamixel_sdk import (
+    COMM_SUCCESS,
+    GroupSyncRead,
+    GroupSyncWrite,
+    PacketHandler,
+    PortHandler,
+)
 
-MODEL_XM430_W350 = 1020
-ADDR_OPERATING_MODE, ADDR_CURRENT_LIMIT, ADDR_TORQUE_ENABLE = 11, 38, 64
-ADDR_HARDWARE_ERROR_STATUS, ADDR_POSITION_P_GAIN, ADDR_GOAL_POSITION = 70, 84, 116
-ADDR_PRESENT_CURRENT, PRESENT_LEN = 126, 10  # current(2) velocity(4) position(4)
-MODE_CURRENT_BASED_POSITION = 5
-RAD_PER_COUNT = 2.0 * math.pi / 4096
-AMP_PER_UNIT = 2.69e-3
-RAD_S_PER_UNIT = 0.229 * 2.0 * math.pi / 60.0
-ALERT_BIT = 0x80
-HARDWARE_ERROR_BITS = {0: "input voltage", 2: "overheating", 3: "motor encoder",
-                       4: "electrical shock", 5: "overload"}
+from drake_hand.hardware.xm430 import (
+    ADDR_CURRENT_LIMIT,
+    ADDR_GOAL_POSITION,
+    ADDR_HARDWARE_ERROR_STATUS,
+    ADDR_OPERATING_MODE,
+    ADDR_POSITION_P_GAIN,
+    ADDR_PRESENT_CURRENT,
+    ADDR_TORQUE_ENABLE,
+    AMP_PER_CURRENT_UNIT,
+    HARDWARE_ERROR_BITS,
+    MODE_CURRENT_BASED_POSITION,
+    MODEL_NUMBER,
+    PRESENT_STATE_LENGTH,
+    RAD_PER_COUNT,
+    RAD_S_PER_VELOCITY_UNIT,
+)
 
 
 class ServoBusError(RuntimeError):
@@ -166,8 +175,8 @@ class ServoBus:
         """Ping every servo; raise ServoBusError listing missing or wrong-model servos."""
         found = self.ping()
         problems = [f"servo {i} did not answer" for i, m in found.items() if m is None]
-        problems += [f"servo {i} is model {m}, expected {MODEL_XM430_W350} (XM430-W350)"
-                     for i, m in found.items() if m is not None and m != MODEL_XM430_W350]
+        problems += [f"servo {i} is model {m}, expected {MODEL_NUMBER} (XM430-W350)"
+                     for i, m in found.items() if m is not None and m != MODEL_NUMBER]
         if problems:
             raise ServoBusError(f"on {self.port_name}: " + "; ".join(problems))
         return found
@@ -237,7 +246,7 @@ class ServoBus:
         active = [i for i in range(n) if self.responsive[i]]
         raw: dict[int, bytes] = {}
         if active:
-            gsr = GroupSyncRead(self.port, self.ph, ADDR_PRESENT_CURRENT, PRESENT_LEN)
+            gsr = GroupSyncRead(self.port, self.ph, ADDR_PRESENT_CURRENT, PRESENT_STATE_LENGTH)
             for i in active:
                 gsr.addParam(self.ids[i])
             r = self._call(gsr.txRxPacket)
@@ -248,8 +257,8 @@ class ServoBus:
                 probe = sorted(set(probe) | set(active))
         for i in probe:
             r = self._call(self.ph.readTxRx, self.port, self.ids[i], ADDR_PRESENT_CURRENT,
-                           PRESENT_LEN)
-            if r is not None and r[1] == COMM_SUCCESS and len(r[0]) == PRESENT_LEN:
+                           PRESENT_STATE_LENGTH)
+            if r is not None and r[1] == COMM_SUCCESS and len(r[0]) == PRESENT_STATE_LENGTH:
                 raw[i] = bytes(r[0])
                 self.responsive[i] = True
                 self._consecutive_failures[i] = 0
@@ -259,8 +268,8 @@ class ServoBus:
             cur = int.from_bytes(data[0:2], "little", signed=True)
             vel = int.from_bytes(data[2:6], "little", signed=True)
             pos = int.from_bytes(data[6:10], "little", signed=True)
-            st.current[i] = self.directions[i] * cur * AMP_PER_UNIT
-            st.velocity[i] = self.directions[i] * vel * RAD_S_PER_UNIT
+            st.current[i] = self.directions[i] * cur * AMP_PER_CURRENT_UNIT
+            st.velocity[i] = self.directions[i] * vel * RAD_S_PER_VELOCITY_UNIT
             st.position[i] = self.counts_to_rad([pos] * n)[i]
             st.ok[i] = True
             self._consecutive_failures[i] = 0

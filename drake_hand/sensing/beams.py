@@ -15,7 +15,12 @@ import dataclasses as dc
 import numpy as np
 from pydrake.geometry import Role
 
-from drake_hand.geometry.raycast import BeamTarget, cast, cone_directions, shape_to_target
+from drake_hand.geometry.raycast import (
+    BeamTarget,
+    cast,
+    cone_directions,
+    shape_to_target,
+)
 from drake_hand.hand.models import object_geometry
 from drake_hand.hand.plant import HandHandles
 

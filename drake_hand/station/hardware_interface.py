@@ -39,9 +39,15 @@ import time
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, DiagramBuilder, EventStatus, LeafSystem
+from pydrake.systems.framework import (
+    BasicVector,
+    DiagramBuilder,
+    EventStatus,
+    LeafSystem,
+)
 
-from drake_hand.hardware.config import HardwareConfig, load_hardware_config
+from drake_hand.hardware.config import HardwareConfig
+from drake_hand.scenario import load_hardware_config
 from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_command_t, hand_status_t
 
 #: Order of the entries of ``hand.fault_flags``.
@@ -278,7 +284,11 @@ def MakeHardwareInterface(scenario, meshcat=None, lcm=None,
     "interface" (Drake's ``LcmInterfaceSystem``; only when nothing else in this process
     subscribes to ``lcm`` with a Python handler).
     """
-    from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
+    from pydrake.systems.lcm import (
+        LcmInterfaceSystem,
+        LcmPublisherSystem,
+        LcmSubscriberSystem,
+    )
 
     cfg = (hardware_config or load_hardware_config()).validate()
     lcm = make_drake_lcm(cfg, lcm)

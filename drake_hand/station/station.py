@@ -18,13 +18,14 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, PassThrough
 
-from drake_hand.scenario import Scenario, ServoConfig
+from drake_hand.hand.kinematics import yaw_from_quaternion
+from drake_hand.hand.plant import add_hand_plant
+from drake_hand.hardware.config import ServoConfig
+from drake_hand.scenario import Scenario
 from drake_hand.sensing.beams import BeamGeometry
 from drake_hand.sensing.encoders import QuantizedPositionSampler
 from drake_hand.sensing.tof_system import ToFSensorSystem
 from drake_hand.station.hardware_interface import MakeHardwareInterface
-from drake_hand.hand.kinematics import yaw_from_quaternion
-from drake_hand.hand.plant import add_hand_plant
 
 STATION_NAME = "hand_station"
 

@@ -20,8 +20,8 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem
 
 from drake_hand.hand.models import object_geometry, object_half_height
 from drake_hand.hand.plant import add_hand_plant
-from drake_hand.sensing.beams import BeamGeometry
 from drake_hand.scenario import Scenario
+from drake_hand.sensing.beams import BeamGeometry
 
 GOAL_RGBA = Rgba(0.9, 0.1, 0.1, 0.45)
 BEAM_RGBA = Rgba(1.0, 0.0, 0.0, 1.0)
