@@ -166,9 +166,9 @@ class ControllerConfig:
     c1: float = 0.1
     c2: float = 200.0
     switch_threshold: float = 0.25
-    # rad of the motor shaft per horizon step (0.3 threw the object 30-50 mm per 0.2 s: a
-    # 0.3 rad spool step flexes a free joint by ~20 deg; see drake_hand/control/mppi.py).
-    # Samples are also rate-limited to servo.profile_velocity * horizon_step per step.
+    # rad of the motor shaft per horizon step: small against a free joint's response (a
+    # 0.3 rad spool step flexes a free joint by ~20 deg and throws the object). Samples are
+    # also rate-limited to servo.profile_velocity * horizon_step per step.
     motor_noise_std: float = 0.02
     # Perturb each sequence by a random walk (smooth ramps) instead of independent steps.
     random_walk_noise: bool = True
@@ -182,9 +182,8 @@ class ControllerConfig:
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
     # rollout_time_step; horizon * horizon_step is the lookahead (0.4 s). The paper's 5 Hz
     # period as the step (a 2 s lookahead) does not fit 297 x 10 rollouts on 2 cores; the
-    # controller executes the plan's first 1 / (rate_hz * horizon_step) steps each period.
-    # 0.08 (0.8 s) was the default before: same success (8/10 proximity trials), twice the
-    # decision time (README, "Choosing the lookahead and the stall rule").
+    # controller executes the plan's first 1 / (rate_hz * horizon_step) steps each period
+    # (the choice: README, "Choosing the lookahead and the stall rule").
     horizon_step: float = 0.04
     # Nominal motor sequences are kept within slack_margin (rad of the motor) below the angle at
     # which the tendon is taut at the measured joints: a released finger is held by friction
