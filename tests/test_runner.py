@@ -110,3 +110,28 @@ def test_bad_seeds_option_is_one_line(tmp_path):
                         "later", "--out", str(tmp_path)], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2 and "--seeds" in r.stderr and len(r.stderr.splitlines()) == 1
+
+
+def test_line_progress_writes_lines_not_redraws():
+    import io
+    import time
+
+    from drake_hand.experiments.progress import LineProgress, progress_bar
+
+    buf = io.StringIO()
+    bar = progress_bar(10, desc="experiment", unit="trials", period=0.05, file=buf)
+    assert isinstance(bar, LineProgress)  # a StringIO is not a terminal
+    bar.update(1)  # the first update writes a line
+    for _ in range(5):
+        bar.refresh()  # within the period: nothing
+    time.sleep(0.06)
+    bar.set_postfix_str("0 unsuccessful")
+    bar.refresh()
+    bar.update(9)
+    bar.close()
+    bar.close()
+    lines = buf.getvalue().splitlines()
+    assert "\r" not in buf.getvalue()
+    assert lines[0].startswith("experiment: 1/10 trials")
+    assert lines[1].startswith("experiment: 1/10 trials") and "0 unsuccessful" in lines[1]
+    assert lines[-1].startswith("experiment: 10/10 trials") and len(lines) == 3

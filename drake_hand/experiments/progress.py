@@ -33,6 +33,8 @@ class LineProgress:
 
     def refresh(self, force: bool = False) -> None:
         now = time.monotonic()
+        if self._closed:
+            return
         if force or now - self._last >= self.period:
             self._last = now
             self._write()

@@ -151,35 +151,47 @@ def run_jobs(jobs, workers: int = 1, cluster: str | None = None, progress=None,
     if not todo:
         pass
     elif cluster is not None:
-        _run_dask(todo, cluster, finished)
+        _run_dask(todo, cluster, finished, progress)
     elif workers > 1:
-        _run_processes(todo, workers, finished)
+        _run_processes(todo, workers, finished, progress)
     else:
         for job in todo:
             finished(job, run_job(job))
     return [json.loads(Path(j.result_path).read_text()) for j in jobs]
 
 
-def _run_processes(jobs, workers: int, finished) -> None:
+def _collect(futures: dict, finished, progress, poll: float = 0.5) -> None:
+    """Hands each future's result to `finished` as it completes; between completions the
+    progress bar is refreshed (a log gets its periodic line while trials run)."""
+    import time
+
+    remaining = dict(futures)
+    while remaining:
+        for f in [f for f in remaining if f.done()]:
+            finished(remaining.pop(f), f.result())
+        if remaining:
+            time.sleep(poll)
+            if progress is not None:
+                progress.refresh()
+
+
+def _run_processes(jobs, workers: int, finished, progress=None) -> None:
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        futures = {pool.submit(run_job, job): job for job in jobs}
-        for f in as_completed(futures):
-            finished(futures[f], f.result())
+        _collect({pool.submit(run_job, job): job for job in jobs}, finished, progress)
 
 
-def _run_dask(jobs, address, finished) -> None:
+def _run_dask(jobs, address, finished, progress=None) -> None:
     """`address` is a scheduler address ("tcp://host:8786") or a distributed.Client."""
-    from distributed import Client, as_completed
+    from distributed import Client
 
     client = address if isinstance(address, Client) else Client(address)
     try:
         # pure=False: two jobs never share a key; retries survive a worker lost mid-trial
-        futures = {client.submit(run_job, job, pure=False, retries=1): job for job in jobs}
-        for f in as_completed(futures):
-            finished(futures[f], f.result())
+        _collect({client.submit(run_job, job, pure=False, retries=1): job for job in jobs},
+                 finished, progress)
     finally:
         if client is not address:
             client.close()
