@@ -103,6 +103,14 @@ def test_experiment_workers_then_resume(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     assert "2 already done, 0 to run" in r.stderr
     assert [f.stat().st_mtime_ns for f in files] == stamps
+    # the report rebuilt from the trial files alone (a run cut short, or files gathered)
+    (tmp_path / "summary.json").unlink()
+    r = subprocess.run([sys.executable, "-m", "drake_hand.cli", "report", str(tmp_path)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    rebuilt = json.loads((tmp_path / "summary.json").read_text())
+    assert rebuilt["seeds"] == [10000, 10001] and rebuilt["seed_set"] == "evaluation"
+    assert rebuilt["modes"] == summary["modes"]
 
 
 def test_bad_seeds_option_is_one_line(tmp_path):

@@ -70,6 +70,8 @@ def _hardware_trial(s, meshcat, duration, html=None):
 
 
 def register(app: typer.Typer, bench_app: typer.Typer) -> None:
+    _register_report(app)
+
     @app.command()
     def trial(
         scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (default: diagrams/default.yaml)."),
@@ -164,6 +166,25 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             raise typer.Exit(2)
         _run_and_report(jobs, s, seed_set, modes, out, workers, cluster, duration,
                         str(base_path), "generalization benchmark")
+
+
+def _register_report(app: typer.Typer) -> None:
+    @app.command()
+    def report(
+        out: Path = typer.Argument(..., help="An experiment's output directory (with trials/)."),
+    ):
+        """Rebuild an experiment's table, tests, figures and index from its trial files."""
+        from drake_hand.experiments.report import rebuild_report
+
+        try:
+            summary = rebuild_report(out)
+        except FileNotFoundError as e:
+            typer.echo(f"error: {e}", err=True)
+            raise typer.Exit(2)
+        typer.echo(summary["table_markdown"])
+        for line in summary["tests"]:
+            typer.echo(line)
+        typer.echo(f"wrote {out / 'index.html'}")
 
 
 SEEDS_HELP = ("tuning (seeds 0-999: for choosing anything), evaluation (from 10000: for "

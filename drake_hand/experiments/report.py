@@ -406,5 +406,36 @@ def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, ba
     return summary
 
 
+def rebuild_report(out_dir: Path, title: str = "experiment") -> dict:
+    """The report of every trial file in `out_dir/trials` (e.g. a run cut short, or files
+    gathered from several machines); replays are those in `out_dir/replays`."""
+    from types import SimpleNamespace
+
+    from drake_hand.experiments.seeds import SeedSet, classify
+
+    out_dir = Path(out_dir)
+    files = sorted((out_dir / "trials").glob("*.json"))
+    if not files:
+        raise FileNotFoundError(f"no trial files in {out_dir / 'trials'}")
+    results = load_results(files)
+    order = {m: i for i, m in enumerate(MODES)}
+    pairs = sorted(zip(files, results), key=lambda fr: (order.get(fr[1]["sensing"], 99),
+                                                        fr[1]["seed"]))
+    files, results = [f for f, _ in pairs], [r for _, r in pairs]
+    jobs = []
+    for f, r in pairs:
+        replay = out_dir / "replays" / f"{r['sensing']}_{r['seed']}.html"
+        jobs.append(SimpleNamespace(sensing=r["sensing"], result_path=str(f),
+                                    scenario_hash=r.get("scenario_hash"),
+                                    replay_path=str(replay) if replay.is_file() else None))
+    seeds = tuple(sorted({r["seed"] for r in results}))
+    names = {r.get("seed_set") for r in results}
+    seed_set = SeedSet(names.pop() if len(names) == 1 else classify(seeds), seeds)
+    hashes = {r.get("scenario_hash") for r in results}
+    return write_report(out_dir, jobs, results, seed_set, str(out_dir),
+                        hashes.pop() if len(hashes) == 1 else "several", "rebuilt report",
+                        (float("nan"),) * 3, title=title)
+
+
 def load_results(paths) -> list[dict]:
     return [json.loads(Path(p).read_text()) for p in paths]
