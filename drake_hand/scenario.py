@@ -227,7 +227,7 @@ WorldValue = typing.Union[list[float], float, int, None]
 
 @dc.dataclass
 class WorldConfig:
-    """What the simulated station's world differs in from the models (drake_hand/world.py).
+    """What the simulated station's world differs in from the models (drake_hand/station/world.py).
 
     Only the station (plant, ToF sensors, servos) sees these values; the estimator's sensor and
     motion models and the controller's rollouts keep the nominal fields above. Each field is a

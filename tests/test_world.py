@@ -10,7 +10,7 @@ from pydrake.geometry import Role
 from drake_hand.experiments.trial import build_trial_diagram
 from drake_hand.hand.plant import make_hand_plant
 from drake_hand.scenario import Cylinder, ScenarioError, load_scenario
-from drake_hand.world import sample_world, station_scenario
+from drake_hand.station.world import sample_world, station_scenario
 
 
 def test_sample_world_ranges_from_the_seed():

@@ -18,7 +18,7 @@ EVALUATION_START = 10000
 # itself); kept as before the seed sets existed, so a tuning seed's trial is unchanged.
 TOF_OFFSET = 1000
 CONTROLLER_OFFSET = 2000
-from drake_hand.world import WORLD_STREAM  # the world draw: default_rng([seed, WORLD_STREAM])
+from drake_hand.station.world import WORLD_STREAM  # the world draw: default_rng([seed, WORLD_STREAM])
 
 
 class SeedError(ValueError):

@@ -23,7 +23,7 @@ from drake_hand.experiments.wiring import add_trial_systems
 from drake_hand.scenario import Scenario
 from drake_hand.station.brakes import StationSimulator
 from drake_hand.station.station import MakeHandStation
-from drake_hand.world import sample_world, station_scenario
+from drake_hand.station.world import sample_world, station_scenario
 
 log = logging.getLogger(__name__)
 
