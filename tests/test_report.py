@@ -138,3 +138,18 @@ def test_figures_and_index(tmp_path):
     assert 'href="replays/proximity_0.html"' in text
     assert all(f'src="{p.name}"' in text for p in figs)
     assert "Fisher" in text and "evaluation seeds" in text
+
+
+def test_replay_legend():
+    from drake_hand.experiments.replay_page import legend_items, with_legend
+
+    page = with_legend("<html><body><div id='meshcat'></div></body></html>",
+                       {"sensing": "proximity", "seed": 10000, "seed_set": "evaluation",
+                        "success": True, "avg_pose_error_mm": 2.5,
+                        "final_goal_distance_mm": 4.0, "execution_time_s": 6.1,
+                        "first_contact_time_s": 6.0})
+    assert page.index("drake-hand-legend") < page.index("</body>")
+    labels = [label for _, label in legend_items()]
+    assert all(label in page for label in labels)
+    assert "ground truth" in labels[0] and "rgb(26,191,51)" in page  # the green object
+    assert "proximity, seed 10000 (evaluation): success" in page and "2.5 mm" in page

@@ -19,13 +19,16 @@ def load_scenario_or_exit(path: Path | None, overrides: str | None = None) -> Sc
         raise typer.Exit(code=2)
 
 
-def write_replay(meshcat, path: Path) -> None:
-    """Publishes the recording and writes Meshcat's self-contained HTML replay to `path`."""
+def write_replay(meshcat, path: Path, result: dict | None = None) -> None:
+    """Publishes the recording and writes Meshcat's self-contained HTML replay to `path`, with
+    a legend of the colours (and `result`'s outcome and errors)."""
+    from drake_hand.experiments.replay_page import with_legend
+
     meshcat.StopRecording()
     meshcat.PublishRecording()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(meshcat.StaticHtml())
+    path.write_text(with_legend(meshcat.StaticHtml(), result))
     typer.echo(f"wrote replay {path} ({path.stat().st_size / 1e6:.1f} MB)")
 
 

@@ -103,7 +103,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             typer.echo(line)
         write_json(json_out, result)
         if html is not None:
-            write_replay(mc, html)
+            write_replay(mc, html, result)
 
     @app.command()
     def experiment(

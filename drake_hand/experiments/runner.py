@@ -106,7 +106,9 @@ def run_job(job: TrialJob) -> dict:
     if meshcat is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()
-        result["_replay_html"] = meshcat.StaticHtml()
+        from drake_hand.experiments.replay_page import with_legend
+
+        result["_replay_html"] = with_legend(meshcat.StaticHtml(), result)
     return result
 
 
