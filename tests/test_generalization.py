@@ -69,6 +69,12 @@ def test_failure_causes_from_the_series():
     assert failure_cause(_trial("tactile", False, 20.0, 0.5)) == "estimate_lost"
     assert failure_cause(_trial("proximity", False, 1.0, 0.5)) == "controller_stalled"
     assert failure_cause(_trial("proximity", False, 1.0, 20.0)) == "controller_other"
+    over = _trial("proximity", False, 1.0, 0.5)
+    over["goal_xy"] = [-0.05, 0.045]  # the object (from -45 mm) ended at -44.5, past -50
+    assert failure_cause(over) == "controller_stalled"  # moving right, goal to the left: not past
+    over["goal_xy"] = [-0.0447, 0.045]
+    over["series"]["true_xy"][0][0] = -0.06  # started left of the goal, ended right of it
+    assert failure_cause(over) == "controller_overshoot"
     # ground truth is never lost: a fiducial trial that does not move stalled
     assert failure_cause(_trial("fiducial", False, 20.0, 0.5)) == "controller_stalled"
     counts = failure_counts([_trial("tactile", False, 20.0, 0.5),

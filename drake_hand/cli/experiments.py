@@ -128,7 +128,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         out.mkdir(parents=True, exist_ok=True)
         jobs = make_jobs(s, modes, seed_set, out, replays=replays, max_time=duration)
         _run_and_report(jobs, s, seed_set, modes, out, workers, cluster, duration,
-                        str(scenario or "diagrams/default.yaml"), "experiment")
+                        str(scenario or "diagrams/default.yaml"), "experiment",
+                        goal_xy=s.object.goal_xy)
 
     @app.command()
     def generalize(
@@ -215,7 +216,7 @@ def _check_run_options(sensing, seeds, trials, workers, duration):
 
 
 def _run_and_report(jobs, scenario, seed_set, modes, out, workers, cluster, duration,
-                    label, title):
+                    label, title, goal_xy=None):
     import os
 
     from drake_hand.experiments.machine import scenario_hash
@@ -238,7 +239,8 @@ def _run_and_report(jobs, scenario, seed_set, modes, out, workers, cluster, dura
     finally:
         bar.close()
     summary = write_report(out, jobs, results, seed_set, label, scenario_hash(scenario),
-                           engine, load_before, max_time=duration, title=title)
+                           engine, load_before, max_time=duration, title=title,
+                           goal_xy=goal_xy)
     typer.echo(summary["table_markdown"])
     if summary.get("table_by_shape_markdown"):
         typer.echo(summary["table_by_shape_markdown"])

@@ -5,8 +5,10 @@
   than `lost_mm` from the ground truth (the controller steered by a wrong pose);
 - `controller_stalled`: the estimate was good, and the object moved less than `stall_mm` over
   the last `stall_window_s` seconds (the controller kept working without moving it);
-- `controller_other`: a good estimate and a moving object at the end (overshoot, a slow
-  approach that ran out of time, or a trial cut short by `--duration`).
+- `controller_overshoot`: a good estimate, and the object ended past the goal (beyond it in x,
+  seen from the start; needs the result's `goal_xy`);
+- `controller_other`: a good estimate and a moving object at the end (a slow approach that
+  ran out of time, or a trial cut short by `--duration`).
 Fiducial trials (ground truth plus noise) are never `estimate_lost`.
 """
 
@@ -14,7 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-CAUSES = ("success", "no_contact", "estimate_lost", "controller_stalled", "controller_other")
+CAUSES = ("success", "no_contact", "estimate_lost", "controller_overshoot",
+          "controller_stalled", "controller_other")
 
 
 def failure_cause(result: dict, lost_mm: float = 10.0, window_s: float = 3.0,
@@ -34,6 +37,11 @@ def failure_cause(result: dict, lost_mm: float = 10.0, window_s: float = 3.0,
     err_mm = np.linalg.norm(est[last] - true[last], axis=1).mean() * 1e3
     if result.get("sensing") != "fiducial" and err_mm > lost_mm:
         return "estimate_lost"
+    goal = result.get("goal_xy")
+    if goal is not None:
+        side = np.sign(true[0, 0] - goal[0])  # the start's side of the goal, in x
+        if side != 0 and np.sign(true[-1, 0] - goal[0]) == -side:
+            return "controller_overshoot"
     start = np.searchsorted(t, end - stall_window_s)
     moved_mm = np.linalg.norm(true[-1] - true[start]) * 1e3
     if end - t[start] >= 0.9 * stall_window_s and moved_mm < stall_mm:

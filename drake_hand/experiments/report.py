@@ -353,10 +353,15 @@ def by_shape(results) -> list[dict]:
 
 
 def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, base_hash: str,
-                 engine: str, load_before, max_time=None, title: str = "experiment") -> dict:
+                 engine: str, load_before, max_time=None, title: str = "experiment",
+                 goal_xy=None) -> dict:
     """Writes table.md, table.csv, tests.md, the figures, summary.json and index.html for
-    `results` (in `jobs`' order) and returns the summary."""
+    `results` (in `jobs`' order) and returns the summary. `goal_xy` (m) stands in for results
+    that do not record their goal (files written before trials recorded it)."""
     import os
+
+    if goal_xy is not None:
+        results = [r if "goal_xy" in r else dict(r, goal_xy=list(goal_xy)) for r in results]
 
     from drake_hand.experiments.failures import failure_counts
     from drake_hand.experiments.machine import machine_info

@@ -133,7 +133,8 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     result = {"sensing": scenario.estimator.sensing,
               "seed": seed if seed is not None else scenario.estimator.seed,
               "seed_set": classify([seed]) if seed is not None else "scenario",
-              "seeds": _streams(scenario, seed), "world": world, **provenance}
+              "seeds": _streams(scenario, seed), "world": world, "goal_xy": goal.tolist(),
+              **provenance}
     result.update(summarize(series, goal, first_contact, success_time,
                             scenario.estimator.sensing, task.success_axis))
     result["wall_time_s"] = wall
