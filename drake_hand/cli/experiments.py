@@ -173,12 +173,14 @@ def _register_report(app: typer.Typer) -> None:
     @app.command()
     def report(
         out: Path = typer.Argument(..., help="An experiment's output directory (with trials/)."),
+        scenario: Optional[Path] = typer.Option(None, help="The experiment's scenario: its goal stands in for trial files that do not record theirs."),
     ):
         """Rebuild an experiment's table, tests, figures and index from its trial files."""
         from drake_hand.experiments.report import rebuild_report
 
+        goal = load_scenario_or_exit(scenario).object.goal_xy if scenario else None
         try:
-            summary = rebuild_report(out)
+            summary = rebuild_report(out, goal_xy=goal)
         except FileNotFoundError as e:
             typer.echo(f"error: {e}", err=True)
             raise typer.Exit(2)

@@ -276,6 +276,7 @@ def plot_results(results, out_dir: Path, caption: str = "") -> list[Path]:
         ax.fill_between(grid, m - sd, m + sd, color=COLORS[mode], alpha=0.2)
     ax.set_xlabel("time since first contact (s)")
     ax.set_ylabel("pose error (mm)")
+    ax.set_title("mean ± sd over the trials still running", fontsize=9)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
     finish(fig, "pose_error_over_time.png")
@@ -368,8 +369,11 @@ def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, ba
 
     out_dir = Path(out_dir)
     machine = machine_info()
-    caption = (f"{seed_set.describe()}; {machine['cpu']}, {machine['cores']} cores; "
-               f"commit {str(machine['git_commit'])[:10]}")
+    # where the TRIALS ran (each file records it), not where this report is written
+    ran = [r["machine"] for r in results if r.get("machine")] or [machine]
+    cpus = sorted({f"{m.get('cpu')}, {m.get('cores')} cores" for m in ran})
+    commits = sorted({str(m.get("git_commit"))[:10] for m in ran})
+    caption = (f"{seed_set.describe()}; {' / '.join(cpus)}; commit {', '.join(commits)}")
     table = results_table(results)
     comparisons = all_comparisons(results)
     failures = failure_counts(results)
@@ -400,7 +404,8 @@ def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, ba
         "by_shape": summarize_modes(shapes) if shapes else None,
         "table_markdown": table, "table_by_shape_markdown": shape_table, "tests": test_lines,
         "mann_whitney_u": comparisons.get("proximity_vs_tactile", {}),
-        "machine": machine, "loadavg_before": list(load_before),
+        "machine": machine, "trials_ran_on": cpus, "trials_commits": commits,
+        "loadavg_before": list(load_before),
         "loadavg_after": list(os.getloadavg()), "engine": engine, "max_time": max_time,
         "figures": [p.name for p in figures],
         "replays": {k: v.relative_to(out_dir).as_posix() for k, v in replay_paths.items()},
@@ -411,7 +416,7 @@ def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, ba
     return summary
 
 
-def rebuild_report(out_dir: Path, title: str = "experiment") -> dict:
+def rebuild_report(out_dir: Path, title: str = "experiment", goal_xy=None) -> dict:
     """The report of every trial file in `out_dir/trials` (e.g. a run cut short, or files
     gathered from several machines); replays are those in `out_dir/replays`."""
     from types import SimpleNamespace
@@ -439,7 +444,7 @@ def rebuild_report(out_dir: Path, title: str = "experiment") -> dict:
     hashes = {r.get("scenario_hash") for r in results}
     return write_report(out_dir, jobs, results, seed_set, str(out_dir),
                         hashes.pop() if len(hashes) == 1 else "several", "rebuilt report",
-                        (float("nan"),) * 3, title=title)
+                        (float("nan"),) * 3, title=title, goal_xy=goal_xy)
 
 
 def load_results(paths) -> list[dict]:
