@@ -150,11 +150,9 @@ def run_jobs(jobs, workers: int = 1, cluster: str | None = None, progress=None,
         if on_result is not None:
             on_result(job, result)
 
-    if not todo:
-        pass
-    elif cluster is not None:
+    if todo and cluster is not None:
         _run_dask(todo, cluster, finished, progress)
-    elif workers > 1:
+    elif todo and workers > 1:
         _run_processes(todo, workers, finished, progress)
     else:
         for job in todo:
