@@ -14,7 +14,11 @@ current in mode 5). ``set_physics(callback)`` replaces it, e.g. with the simulat
 
 Fault injection: ``corrupt_replies``, ``drop_replies``, ``set_silent``, ``set_hardware_error``
 (sets Hardware Error Status, the alert bit 0x80 in every status error byte, and torque off),
-``close_port`` / ``reopen_port``.
+``close_port`` / ``reopen_port``, and the per-servo reply faults of ``set_fault(dxl_id, kind,
+value)`` (`REPLY_FAULTS`): ``late`` (every reply sent ``value`` s late), ``short`` (the last
+parameter byte left out, length and CRC consistent), ``badcrc`` (a wrong CRC), ``bitflip`` (one
+random bit flipped after the header), ``foreign`` (the reply carries another ID). ``apply_fault``
+takes the ``drake-hand emulate --fault`` syntax (`parse_fault`).
 """
 
 from __future__ import annotations
@@ -87,6 +91,39 @@ def make_packet(dxl_id: int, body: bytes, stuffing: bool = True) -> bytes:
 def status_packet(dxl_id: int, error: int, params: bytes = b"") -> bytes:
     """A status packet (instruction 0x55) with its error byte and parameters, byte-stuffed."""
     return make_packet(dxl_id, bytes((INST_STATUS, error & 0xFF)) + bytes(params))
+
+
+def destuff(body: bytes) -> bytes:
+    """Undo `stuff`: drop the ``FD`` that follows every ``FF FF FD``."""
+    out = bytearray()
+    i = 0
+    while i < len(body):
+        out.append(body[i])
+        if body[i] == 0xFD and len(out) >= 3 and out[-3] == 0xFF and out[-2] == 0xFF \
+                and i + 1 < len(body) and body[i + 1] == 0xFD:
+            i += 1
+        i += 1
+    return bytes(out)
+
+
+#: Reply faults of `ServoEmulator.set_fault` (see the module docstring).
+REPLY_FAULTS = ("late", "short", "badcrc", "bitflip", "foreign")
+#: The ID a ``foreign`` reply carries instead of the servo's own.
+FOREIGN_ID = 0xFC
+
+
+def parse_duration(text: str) -> float:
+    """'60ms' / '0.06s' / '0.06' -> seconds (ValueError if not a finite non-negative number)."""
+    t = text.strip().lower()
+    scale = 1.0
+    for suffix, k in (("ms", 1e-3), ("us", 1e-6), ("s", 1.0)):
+        if t.endswith(suffix):
+            t, scale = t[: -len(suffix)], k
+            break
+    v = float(t) * scale
+    if not (v >= 0.0 and v < float("inf")):
+        raise ValueError(f"{text!r} is not a non-negative duration")
+    return v
 
 
 def rad_to_counts(rad: float) -> int:
@@ -273,6 +310,9 @@ class ServoEmulator:
         self._corrupt = 0
         self._drop: dict[int, int] = {}
         self._silent: set[int] = set()
+        self._faults: dict[int, dict[str, float]] = {}  # id -> {kind: value}
+        self._late_queue: list[tuple[float, bytes]] = []  # (due time.monotonic(), packet)
+        self.faulted_replies = 0  # replies altered / delayed by set_fault
         self.packets_received = 0
         self.crc_errors = 0
         self.instructions: list[int] = []  # recent instruction codes (last 100), for tests
@@ -334,6 +374,26 @@ class ServoEmulator:
         with self._lock:
             (self._silent.add if silent else self._silent.discard)(dxl_id)
 
+    def set_fault(self, dxl_id: int, kind: str, value: float = 1.0) -> None:
+        """Persistent reply fault of servo ``dxl_id`` (`REPLY_FAULTS`); value 0 clears it.
+        ``late``: value = delay, s. The others: any non-zero value turns them on."""
+        if kind not in REPLY_FAULTS:
+            raise ValueError(f"unknown servo fault {kind!r}: expected one of {REPLY_FAULTS}")
+        if dxl_id not in self.servos:
+            raise ValueError(f"no servo {dxl_id} on this bus (IDs {sorted(self.servos)})")
+        with self._lock:
+            f = self._faults.setdefault(dxl_id, {})
+            if value:
+                f[kind] = float(value)
+            else:
+                f.pop(kind, None)
+
+    def clear_faults(self) -> None:
+        """End every reply fault (and drop replies still waiting to be sent late)."""
+        with self._lock:
+            self._faults.clear()
+            self._late_queue.clear()
+
     def close_port(self) -> None:
         """The device vanishes (both pty sides closed, link removed)."""
         self.port.close()
@@ -353,7 +413,12 @@ class ServoEmulator:
     def _run(self) -> None:
         last = time.monotonic()
         while not self._stop.is_set():
-            data = self.port.read(min(self.physics_period, 0.01))
+            wait = min(self.physics_period, 0.01)
+            with self._lock:
+                if self._late_queue:
+                    wait = max(0.0, min(wait, self._late_queue[0][0] - time.monotonic()))
+            data = self.port.read(wait)
+            self._send_due()
             if data is None:  # port closed: wait for reopen
                 time.sleep(0.01)
             elif data:
@@ -496,10 +561,43 @@ class ServoEmulator:
     def _reply(self, packets: list[bytes]) -> None:
         for pkt in packets:
             with self._lock:
+                pkt, delay = self._apply_faults(pkt)
                 if self._corrupt > 0:
                     self._corrupt -= 1
-                    b = bytearray(pkt)
-                    k = self._rng.randrange(4, len(b))  # keep the header so the SDK sees a packet
-                    b[k] ^= 1 << self._rng.randrange(8)
-                    pkt = bytes(b)
+                    pkt = self._flip_bit(pkt)
+                if delay > 0:
+                    self._late_queue.append((time.monotonic() + delay, pkt))
+                    self._late_queue.sort(key=lambda e: e[0])
+                    continue
+            self.port.write(pkt)
+
+    def _flip_bit(self, pkt: bytes) -> bytes:
+        b = bytearray(pkt)
+        k = self._rng.randrange(4, len(b))  # keep the header so the SDK sees a packet
+        b[k] ^= 1 << self._rng.randrange(8)
+        return bytes(b)
+
+    def _apply_faults(self, pkt: bytes) -> tuple[bytes, float]:
+        """The packet as the faults of its servo make it, and its delay (s)."""
+        f = self._faults.get(pkt[4])
+        if not f:
+            return pkt, 0.0
+        self.faulted_replies += 1
+        dxl_id, body = pkt[4], destuff(pkt[7:-2])
+        if "short" in f and len(body) > 2:
+            pkt = make_packet(dxl_id, body[:-1])
+        if "foreign" in f:
+            pkt = make_packet(FOREIGN_ID, destuff(pkt[7:-2]))
+        if "badcrc" in f:
+            pkt = pkt[:-2] + bytes((pkt[-2] ^ 0xFF, pkt[-1]))
+        if "bitflip" in f:
+            pkt = self._flip_bit(pkt)
+        return pkt, f.get("late", 0.0)
+
+    def _send_due(self) -> None:
+        now = time.monotonic()
+        with self._lock:
+            due = [p for t, p in self._late_queue if t <= now]
+            self._late_queue = [(t, p) for t, p in self._late_queue if t > now]
+        for pkt in due:
             self.port.write(pkt)

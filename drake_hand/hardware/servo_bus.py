@@ -7,6 +7,22 @@ in rad/s (0.229 rpm per unit). Arrays are ordered like ``ids`` (left, right).
 
 Every method catches port exceptions (a vanished device) and reports them as comm failures;
 nothing here raises during normal operation except ``open()`` / ``check()``.
+
+Replies (cyclic reads): the SDK sends the sync read and finds each status packet (header, CRC);
+this module then checks every packet before its bytes become a value: the ID is one that was
+asked and has not answered yet, the instruction is 0x55, the length is exactly the one asked, and
+the error byte has no error bits (bit 7, Alert, triggers a read of Hardware Error Status). Any
+other packet is dropped and counted (``replies_dropped`` per servo, ``foreign_replies``), the
+servo is not fresh this cycle and keeps its last good values. Bytes waiting before a request
+(a late reply) are flushed and counted (``bytes_flushed``). A reply that arrives after its read
+timed out can still land in a later request's window: the state read rotates through
+``STATE_READS`` (four shapes of different lengths, all ending at Present Position) and never
+reuses, for a servo, a shape whose reply is still outstanding (asked, not accepted) within
+``late_horizon`` s, so a late reply always has the wrong length and is dropped.
+
+A vanished port (an exception from pyserial) is closed and reopened with exponential back-off
+(``reconnect_min`` doubling to ``reconnect_max`` s, as the board link); ``reconnects`` counts
+the successful reopenings and ``take_reconnected()`` tells the driver to configure again.
 """
 
 from __future__ import annotations
@@ -16,7 +32,9 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
+import serial
 from dynamixel_sdk import (
+    COMM_RX_CORRUPT,
     COMM_SUCCESS,
     GroupSyncRead,
     GroupSyncWrite,
@@ -40,6 +58,16 @@ from drake_hand.hardware.xm430 import (
     RAD_PER_COUNT,
     RAD_S_PER_VELOCITY_UNIT,
 )
+
+
+#: Shapes of the present-state read, (start address, length), rotated (see the module
+#: docstring). Each ends at Present Position (132..135): the last 10 bytes are current (2),
+#: velocity (4), position (4).
+STATE_READS = ((ADDR_PRESENT_CURRENT, PRESENT_STATE_LENGTH), (124, 12), (123, 13), (122, 14))
+#: Shapes of the Hardware Error Status read (the status byte is the last).
+HARDWARE_ERROR_READS = ((ADDR_HARDWARE_ERROR_STATUS, 1), (69, 2), (68, 3))
+#: Status packet: LEN = instruction + error + data + CRC.
+_STATUS_OVERHEAD = 4
 
 
 class ServoBusError(RuntimeError):
@@ -90,7 +118,9 @@ class ServoBus:
 
     def __init__(self, port: str, ids: Sequence[int] = (1, 2), baud_rate: int = 57600,
                  directions: Sequence[int] = (1, 1), zero_offsets: Sequence[float] = (0.0, 0.0),
-                 timeout_ms: float = 34.0, reprobe_period: float = 0.5):
+                 timeout_ms: float = 34.0, reprobe_period: float = 0.5,
+                 reconnect_min: float = 0.1, reconnect_max: float = 2.0,
+                 late_horizon: float = 1.0, clock=time.monotonic):
         self.port_name = port
         self.ids = [int(i) for i in ids]
         self.baud_rate = baud_rate
@@ -109,6 +139,23 @@ class ServoBus:
         self.max_consecutive_failures = 3
         self._state = ServoState(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n, int),
                                  np.zeros(n, bool))
+        self.clock = clock
+        self.reconnect_min = reconnect_min
+        self.reconnect_max = reconnect_max
+        self.late_horizon = late_horizon
+        self.replies_dropped = np.zeros(n, int)  # wrong length / refused / duplicate, per servo
+        self.foreign_replies = 0  # valid packets from an ID that was not asked
+        self.corrupt_replies = 0  # packets failing the CRC (or cut short), servo unknown
+        self.bytes_flushed = 0  # bytes waiting before a request (late replies), discarded
+        self.reconnects = 0
+        self.last_good_time = np.full(n, -np.inf)  # clock() of each servo's last accepted reply
+        self.port_error_text = ""
+        self._outstanding: list[dict[tuple, float]] = [{} for _ in range(n)]
+        self._shape_counter = 0
+        self._backoff = reconnect_min
+        self._next_attempt = 0.0
+        self._reconnected = False
+        self._ever_open = False
 
     # --- conversions ---------------------------------------------------------------------------
     def counts_to_rad(self, counts) -> np.ndarray:
@@ -133,6 +180,45 @@ class ServoBus:
             raise ServoBusError(f"cannot open Dynamixel port {self.port_name!r} at "
                                 f"{self.baud_rate} baud")
         self.port = port
+        if self._ever_open:
+            self.reconnects += 1
+            self._reconnected = True
+        self._ever_open = True
+        self._backoff = self.reconnect_min
+        self.port_error_text = ""
+        for o in self._outstanding:
+            o.clear()
+
+    @property
+    def is_open(self) -> bool:
+        return self.port is not None
+
+    def take_reconnected(self) -> bool:
+        """True once after each successful reopening (the driver then configures again)."""
+        r, self._reconnected = self._reconnected, False
+        return r
+
+    def _lost(self, e: Exception) -> None:
+        """The port raised: close it and schedule a reopen (back-off)."""
+        self.port_error_text = f"Dynamixel port {self.port_name} lost: {e}"
+        self.close()
+        self._backoff = self.reconnect_min
+        self._next_attempt = self.clock() + self._backoff
+
+    def _reopen_if_due(self) -> bool:
+        """Try to reopen a lost port when its back-off has passed; True if the port is open."""
+        if self.port is not None:
+            return True
+        if not self._ever_open or self.clock() < self._next_attempt:
+            return False
+        try:
+            self.open()
+            return True
+        except ServoBusError as e:
+            self.port_error_text = str(e)
+            self._backoff = min(self._backoff * 2.0, self.reconnect_max)
+            self._next_attempt = self.clock() + self._backoff
+            return False
 
     def close(self) -> None:
         if self.port is not None:
@@ -148,8 +234,8 @@ class ServoBus:
             return None
         try:
             return fn(*args)
-        except Exception:  # serial exceptions / OSError when the device vanished
-            self.port.is_using = False
+        except Exception as e:  # serial exceptions / OSError when the device vanished
+            self._lost(e)
             return None
 
     def _fail(self, i: int, text: str) -> None:
@@ -229,42 +315,30 @@ class ServoBus:
         return r == COMM_SUCCESS
 
     def read_state(self) -> ServoState:
-        """Read present current/velocity/position (126..135) and Hardware Error Status (70).
+        """Read present current/velocity/position (one rotated sync read, `STATE_READS`) and,
+        when a reply carries the Alert bit, Hardware Error Status (70).
 
-        Responsive servos are read with one GroupSyncRead; if that fails each is read alone to
-        find the culprit. An unresponsive servo is re-probed every ``reprobe_period`` s. Returns
-        a copy; ``ok[i]`` says whether servo i answered this cycle.
+        Responsive servos are read every call; an unresponsive one (``max_consecutive_failures``
+        in a row) is re-probed every ``reprobe_period`` s. Returns a copy; ``ok[i]`` says whether
+        servo i gave an accepted reply this call (else its values are the last good ones).
         """
         n = len(self.ids)
         st = self._state
         st.ok[:] = False
-        now = time.monotonic()
+        if not self._reopen_if_due():
+            for i in range(n):
+                self._fail(i, self.port_error_text or "port closed")
+            return self._copy_state()
+        now = self.clock()
         probe = [i for i in range(n) if not self.responsive[i]
                  and now - self._last_probe[i] >= self.reprobe_period]
         for i in probe:
             self._last_probe[i] = now
-        active = [i for i in range(n) if self.responsive[i]]
-        raw: dict[int, bytes] = {}
-        if active:
-            gsr = GroupSyncRead(self.port, self.ph, ADDR_PRESENT_CURRENT, PRESENT_STATE_LENGTH)
-            for i in active:
-                gsr.addParam(self.ids[i])
-            r = self._call(gsr.txRxPacket)
-            if r == COMM_SUCCESS:
-                for i in active:
-                    raw[i] = bytes(gsr.data_dict[self.ids[i]])
-            else:
-                probe = sorted(set(probe) | set(active))
-        for i in probe:
-            r = self._call(self.ph.readTxRx, self.port, self.ids[i], ADDR_PRESENT_CURRENT,
-                           PRESENT_STATE_LENGTH)
-            if r is not None and r[1] == COMM_SUCCESS and len(r[0]) == PRESENT_STATE_LENGTH:
-                raw[i] = bytes(r[0])
-                self.responsive[i] = True
-                self._consecutive_failures[i] = 0
-            else:
-                self._fail(i, f"no reply ({self._result_text(None if r is None else r[1])})")
-        for i, data in raw.items():
+        idx = sorted(set(i for i in range(n) if self.responsive[i]) | set(probe))
+        replies = self._sync_read(idx, STATE_READS, "state")
+        alert = []
+        for i, (err, data) in replies.items():
+            data = data[-PRESENT_STATE_LENGTH:]
             cur = int.from_bytes(data[0:2], "little", signed=True)
             vel = int.from_bytes(data[2:6], "little", signed=True)
             pos = int.from_bytes(data[6:10], "little", signed=True)
@@ -272,36 +346,137 @@ class ServoBus:
             st.velocity[i] = self.directions[i] * vel * RAD_S_PER_VELOCITY_UNIT
             st.position[i] = self.counts_to_rad([pos] * n)[i]
             st.ok[i] = True
+            self.responsive[i] = True
             self._consecutive_failures[i] = 0
-        self._read_hardware_errors([i for i in raw])
-        for i in raw:
-            if st.ok[i]:
-                bits = int(st.hardware_error[i])
-                self.last_error_text[i] = (
-                    f"servo {self.ids[i]}: hardware error 0x{bits:02X} "
-                    f"({describe_hardware_error(bits)})" if bits else "")
+            self.last_good_time[i] = self.clock()
+            if err & 0x80:
+                alert.append(i)
+            else:
+                st.hardware_error[i] = 0
+        if alert:
+            for i, (_, data) in self._sync_read(alert, HARDWARE_ERROR_READS,
+                                                "hardware error").items():
+                st.hardware_error[i] = data[-1]
+        for i in replies:
+            bits = int(st.hardware_error[i])
+            self.last_error_text[i] = (f"servo {self.ids[i]}: hardware error 0x{bits:02X} "
+                                       f"({describe_hardware_error(bits)})" if bits else "")
+        return self._copy_state()
+
+    def _copy_state(self) -> ServoState:
+        st = self._state
         return ServoState(st.position.copy(), st.velocity.copy(), st.current.copy(),
                           st.hardware_error.copy(), st.ok.copy())
 
-    def _read_hardware_errors(self, idx: list[int]) -> None:
-        if not idx:
-            return
-        gsr = GroupSyncRead(self.port, self.ph, ADDR_HARDWARE_ERROR_STATUS, 1)
+    def _choose_shape(self, idx: list[int], shapes) -> tuple[tuple[int, int] | None, list[int]]:
+        """A shape no servo of ``idx`` has outstanding (round robin), and the servos that can
+        be asked with it (those with every shape outstanding wait out their late replies)."""
+        now = self.clock()
         for i in idx:
-            gsr.addParam(self.ids[i])
-        if self._call(gsr.txRxPacket) == COMM_SUCCESS:
-            for i in idx:
-                self._state.hardware_error[i] = gsr.data_dict[self.ids[i]][0]
-            return
-        for i in idx:
-            r = self._call(self.ph.read1ByteTxRx, self.port, self.ids[i],
-                           ADDR_HARDWARE_ERROR_STATUS)
-            if r is not None and r[1] == COMM_SUCCESS:
-                self._state.hardware_error[i] = r[0]
+            o = self._outstanding[i]
+            for k in [k for k, t in o.items() if now - t > self.late_horizon]:
+                del o[k]
+        for step in range(len(shapes)):
+            shape = shapes[(self._shape_counter + step) % len(shapes)]
+            ask = [i for i in idx if shape not in self._outstanding[i]]
+            if len(ask) == len(idx) or (step == len(shapes) - 1 and ask):
+                self._shape_counter += step + 1
+                return shape, ask
+        return None, []
+
+    def _sync_read(self, idx: list[int], shapes, what: str) -> dict[int, tuple[int, bytes]]:
+        """One checked sync read of servos ``idx``: {i: (error byte, data)} of the accepted
+        replies; every other servo of ``idx`` is failed (counted, text set)."""
+        if not idx or self.port is None:
+            return {}
+        shape, ask = self._choose_shape(idx, shapes)
+        for i in sorted(set(idx) - set(ask)):
+            self._fail(i, f"{what} read skipped: replies still outstanding (late servo)")
+        if shape is None:
+            return {}
+        addr, length = shape
+        port, ph = self.port, self.ph
+        sent = self.clock()
+        want = {self.ids[i]: i for i in ask}
+        got: dict[int, tuple[int, bytes]] = {}
+        bad: dict[int, str] = {}
+        corrupt = 0
+        try:
+            waiting = port.ser.in_waiting
+            if waiting:  # a late reply: flush it (the SDK clears the input again on send)
+                self.bytes_flushed += len(port.ser.read(waiting))
+            result = ph.syncReadTx(port, addr, length, list(want), len(want), False)
+            if result != COMM_SUCCESS:
+                port.is_using = False
+                for i in ask:
+                    self._fail(i, f"{what} read not sent ({ph.getTxRxResult(result)})")
+                return {}
+            while len(got) + len(bad) < len(want):
+                pkt, result = ph.rxPacket(port, False)
+                if result == COMM_SUCCESS:
+                    self._check_reply(pkt, length, want, got, bad)
+                elif result == COMM_RX_CORRUPT and port.getTimeSinceStart() <= port.packet_timeout:
+                    corrupt += 1  # CRC failed: its sender is unknown; keep waiting for the rest
+                else:
+                    if result == COMM_RX_CORRUPT:
+                        corrupt += 1
+                    break
+            port.is_using = False
+            if bad or corrupt or len(got) < len(want):
+                self._drain(port)
+        except Exception as e:  # pyserial / OSError: the device vanished
+            self._lost(e)
+            got = {}
+        self.corrupt_replies += corrupt
+        for i in ask:
+            if i in got:
+                self._outstanding[i].pop(shape, None)
+                continue
+            self._outstanding[i][shape] = sent
+            if i in bad:
+                self.replies_dropped[i] += 1
+                self._fail(i, f"{what} reply dropped: {bad[i]}")
+            elif self.port is None:
+                self._fail(i, self.port_error_text)
             else:
-                self._state.ok[i] = False
-                self._fail(i, f"no reply to hardware error read "
-                              f"({self._result_text(None if r is None else r[1])})")
+                self._fail(i, f"no valid {what} reply within {self.timeout_ms:g} ms"
+                              + (f" ({corrupt} corrupt packet(s))" if corrupt else ""))
+        return got
+
+    def _check_reply(self, pkt, length: int, want: dict[int, int], got: dict, bad: dict) -> None:
+        """Accept a CRC-checked, de-stuffed status packet into ``got`` or record why not."""
+        dxl_id = pkt[4]
+        i = want.get(dxl_id)
+        if i is None:
+            self.foreign_replies += 1
+            return
+        if i in got or i in bad:
+            got.pop(i, None)
+            bad[i] = "a second reply in one request"
+            return
+        n = pkt[5] | pkt[6] << 8
+        if pkt[7] != 0x55 or n != length + _STATUS_OVERHEAD or len(pkt) < 7 + n:
+            bad[i] = (f"reply with {n - _STATUS_OVERHEAD} data bytes to a read of {length} "
+                      "(late or short)")
+            return
+        err = pkt[8]
+        if err & 0x7F:
+            bad[i] = f"error byte 0x{err:02X} ({self.ph.getRxPacketError(err & 0x7F)})"
+            return
+        got[i] = (err, bytes(pkt[9:9 + length]))
+
+    def _drain(self, port, quiet: float = 0.005) -> None:
+        """After a failed read: discard what still arrives until the line is quiet for
+        ``quiet`` s (at most the read timeout), counting it in ``bytes_flushed``."""
+        t_end = time.monotonic() + self.timeout_ms / 1000.0
+        last = time.monotonic()
+        while time.monotonic() < t_end and time.monotonic() - last < quiet:
+            data = port.ser.read(4096)
+            if data:
+                self.bytes_flushed += len(data)
+                last = time.monotonic()
+            else:
+                time.sleep(0.0005)
 
     def read_hardware_errors(self) -> list[int | None]:
         """Hardware Error Status (address 70) of each servo, None if it did not answer."""

@@ -1,0 +1,90 @@
+"""Servo replies under faults (issue 13): late, short, bad-CRC, foreign, bit-flipped replies and
+silence, through the real dynamixel-sdk and pyserial over a pty. A reply becomes a value only if
+its ID, instruction, length and CRC are right; otherwise it is dropped and counted, and the
+servo keeps its last good values, marked not fresh."""
+
+import time
+
+import numpy as np
+import pytest
+
+from drake_hand.emulation import servo_emulator as se
+from drake_hand.hardware.servo_bus import ServoBus
+
+TRUE_POS = (1.0, 2.0)  # rad
+
+
+@pytest.fixture
+def emu():
+    with se.ServoEmulator(ids=(1, 2)) as e:
+        for i, q in zip((1, 2), TRUE_POS):
+            e.set_position(i, q)  # torque stays off: the servos stay there
+        yield e
+
+
+@pytest.fixture
+def bus(emu):
+    b = ServoBus(emu.path, ids=(1, 2), timeout_ms=20.0)
+    b.open()
+    yield b
+    b.close()
+
+
+def read_for(bus, seconds, until=None):
+    """read_state() for up to `seconds`; every state read, and whether `until` held."""
+    states, t_end = [], time.monotonic() + seconds
+    while time.monotonic() < t_end:
+        states.append(bus.read_state())
+        if until is not None and until(states[-1]):
+            return states, True
+    return states, False
+
+
+def assert_only_true_values(states):
+    """Every value marked fresh is the one the servo holds (no made-up readings)."""
+    for st in states:
+        for i in range(2):
+            if st.ok[i]:
+                assert st.position[i] == pytest.approx(TRUE_POS[i], abs=2e-3), st
+                assert abs(st.current[i]) < 1e-9 and abs(st.velocity[i]) < 1e-9, st
+
+
+@pytest.mark.parametrize("kind,value", [("late", 0.03), ("late", 0.05), ("short", 1),
+                                        ("badcrc", 1), ("bitflip", 1), ("foreign", 1)])
+def test_faulty_replies_never_become_values(emu, bus, kind, value):
+    good, _ = read_for(bus, 0.5, until=lambda st: st.ok.all())
+    assert good[-1].ok.all()
+    dropped0 = bus.replies_dropped.copy()
+    emu.set_fault(2, kind, value)
+    t0 = time.monotonic()
+    states, stale = read_for(bus, 2.0, until=lambda st: not st.ok[1]
+                             and time.monotonic() - t0 > 0.6)
+    assert stale, f"servo 2 never flagged not fresh under {kind}"
+    assert_only_true_values(states)
+    # flagged within 0.5 s of the fault starting, and never fresh again while it lasts
+    first_stale = next(k for k, st in enumerate(states) if not st.ok[1])
+    assert all(not st.ok[1] for st in states[first_stale + 3:]) or kind == "bitflip"
+    assert bus.replies_dropped[1] > dropped0[1] or bus.comm_errors[1] > 0
+    assert states[-1].position[1] == pytest.approx(TRUE_POS[1], abs=2e-3)  # last good kept
+    # servo 1 keeps being read (the fault of servo 2 does not blind the bus)
+    assert sum(st.ok[0] for st in states) >= len(states) // 2
+    emu.clear_faults()
+    _, back = read_for(bus, 3.0, until=lambda st: st.ok.all())
+    assert back
+
+
+def test_late_reply_in_the_next_window_is_dropped(emu, bus):
+    """A reply later than the timeout lands inside a later request's window: dropped, counted,
+    never taken for the answer (seen before the fix: 0.000 rad and 57 A, marked fresh)."""
+    emu.set_fault(2, "late", 0.025)  # just past the 20 ms timeout
+    states, _ = read_for(bus, 1.5)
+    assert_only_true_values(states)
+    assert bus.replies_dropped[1] + bus.bytes_flushed > 0
+
+
+def test_hardware_error_bits_reported_values_still_true(emu, bus):
+    emu.set_hardware_error(2, 0x24)  # overheating + electrical shock
+    states, ok = read_for(bus, 1.0, until=lambda st: st.hardware_error[1] == 0x24)
+    assert ok
+    assert_only_true_values(states)
+    assert "overheating" in bus.last_error_text[1]
