@@ -108,6 +108,7 @@ class HardwareConfig:
     motor_directions: list[int] = field(default_factory=lambda: [1, 1])  # +1/-1, winding = +
     motor_zero_offsets: list[float] = field(default_factory=lambda: [0.0, 0.0])  # rad at servo 0
     servo_timeout_ms: float = 34.0  # reply timeout, ms (SDK default 2 x 16 ms USB latency + 2)
+    servo_stale_timeout: float = 0.1  # s without an accepted reply => servo not fresh
 
     # Board
     board_port: str = "/dev/ttyACM0"
@@ -179,7 +180,7 @@ class HardwareConfig:
         if any(b not in (0, 1) for b in vec("safe_brakes", 6)):
             bad("safe_brakes", self.safe_brakes, "each must be 0 or 1")
         for name in ("command_timeout", "status_rate", "status_max_age", "board_stale_timeout",
-                     "servo_timeout_ms", "board_reconnect_min", "board_reconnect_max"):
+                     "servo_timeout_ms", "servo_stale_timeout", "board_reconnect_min", "board_reconnect_max"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 bad(name, v, "must be a positive number")

@@ -1,24 +1,39 @@
 """The hand hardware driver: servos + board <-> LCM.
 
-Each ``step()``: handle pending LCM commands, poll the board, read the servos, decide the motor
-goals and brake states, write them, and publish ``hand_status_t`` on the status channel when a
-status period has elapsed. ``run()`` calls ``step()`` at the status rate until ``stop()`` or
-Ctrl-C, then ``shutdown()`` (torque off, ports closed).
+Each ``step()``: decide the motor goals and brake states from the newest command and the clock,
+write them, poll the board, read the servos (deciding again if the command expired meanwhile),
+and publish ``hand_status_t`` on the status channel when a status period has elapsed.
+``run()`` calls ``step()`` at the status rate (and at the moment the command expires) until
+``stop()`` or Ctrl-C, then ``shutdown()`` (torque off, ports closed).
+
+Commands are stamped when they arrive: with a python ``lcm.LCM`` (``run()``), a receive thread
+handles the command channel and stamps each command with ``clock()`` in the handler; otherwise
+(e.g. `DrakeLcmAdapter`) ``step()`` handles the queue first.
 
 Safety:
 - no valid command for ``command_timeout`` s (or none yet) => safe state: the motors hold the
   position they had on entering it and the brakes go to ``safe_brakes``; a fresh command ends it.
-- commanded motor positions are clamped to the motor limits (``command_clamped`` flags);
-  commands with non-finite values are rejected (counted in ``commands_rejected``).
+  It is entered by the first decision after ``arrival + command_timeout``: at most one status
+  period later when the servo reads fit in a period (decisions are made at the start of every
+  step, after the servo reads, and ``run()`` schedules a step at the expiry).
+- commanded motor positions are clamped to the motor limits (``command_clamped`` flags).
+- no message can stop the driver: a command that does not decode (truncated, wrong fingerprint,
+  wrong length, garbage) or has non-finite goals or non-0/1 brakes is refused, counted in
+  ``commands_rejected`` and its reason kept in ``last_rejection`` (both in hand_status_t).
+- servo replies are checked before they become values (`ServoBus`); a servo without an accepted
+  reply for ``servo_stale_timeout`` s is not fresh, its last good values are kept.
 - servo hardware errors and silent servos are flagged (``fault_text`` names the ID and bits).
-- a vanished board port is reopened with back-off; status keeps publishing with
-  ``board_fresh = False``.
+- a vanished board or Dynamixel port is reopened with back-off (``board_reconnect_min`` doubling
+  to ``board_reconnect_max``); after a Dynamixel reconnect the servos are configured again if
+  they lost their torque; status keeps publishing meanwhile.
 Orderings and units: docs/architecture.md (rad, A, mm; joints/brakes left_j0..right_j2).
 """
 
 from __future__ import annotations
 
 import math
+import select
+import struct
 import threading
 import time
 from dataclasses import dataclass
@@ -55,10 +70,36 @@ class _Command:
     arrival: float  # driver clock, s
 
 
+_COMMAND_SIZE = len(hand_command_t().encode())
+_COMMAND_FINGERPRINT = hand_command_t._get_packed_fingerprint()
+
+
+def decode_command(data: bytes) -> hand_command_t:
+    """Decode a hand_command_t; raises ValueError with a one-line reason for anything else."""
+    data = bytes(data)
+    if len(data) >= 8 and data[:8] != _COMMAND_FINGERPRINT:
+        raise ValueError(f"wrong fingerprint {data[:8].hex()} (not a hand_command_t)")
+    if len(data) != _COMMAND_SIZE:
+        raise ValueError(f"{len(data)} bytes, a hand_command_t has {_COMMAND_SIZE} "
+                         f"({'truncated' if len(data) < _COMMAND_SIZE else 'trailing bytes'})")
+    try:
+        msg = hand_command_t.decode(data)
+    except (ValueError, struct.error, IndexError, TypeError) as e:
+        raise ValueError(f"does not decode as hand_command_t: {e}") from None
+    q = [float(x) for x in msg.motor_position]
+    if not all(math.isfinite(x) for x in q):
+        raise ValueError(f"motor_position = {q}: must be finite")
+    if any(int(b) not in (0, 1) for b in msg.brake):
+        raise ValueError(f"brake = {[int(b) for b in msg.brake]}: each must be 0 or 1")
+    return msg
+
+
 def make_servo_bus(cfg: HardwareConfig) -> ServoBus:
-    """A ServoBus for the configured port, IDs, baud, directions, offsets and timeout."""
+    """A ServoBus for the configured port, IDs, baud, directions, offsets and timeout, reopened
+    with the board's back-off."""
     return ServoBus(cfg.dynamixel_port, cfg.servo_ids, cfg.baud_rate, cfg.motor_directions,
-                    cfg.motor_zero_offsets, cfg.servo_timeout_ms)
+                    cfg.motor_zero_offsets, cfg.servo_timeout_ms,
+                    reconnect_min=cfg.board_reconnect_min, reconnect_max=cfg.board_reconnect_max)
 
 
 def make_board_link(cfg: HardwareConfig) -> BoardLink:
@@ -89,6 +130,10 @@ class HandDriver:
         self._command: _Command | None = None
         self.commands_received = 0
         self.commands_rejected = 0
+        self.last_rejection = ""
+        self._lock = threading.Lock()  # _command and the counters (receive thread)
+        self._receiver: threading.Thread | None = None
+        self._servo_good_time = np.full(2, -math.inf)  # clock() of each servo's last good read
         self.safe_state = True
         self._hold = np.zeros(2)  # motor goals held in the safe state, rad
         self._goal = np.zeros(2)
@@ -115,7 +160,7 @@ class HandDriver:
         if not state.ok.all():
             missing = [i for i, ok in zip(self.servos.ids, state.ok) if not ok]
             raise ServoBusError(f"could not read the present position of servo(s) {missing}")
-        self._update_motor(state)
+        self._update_motor(state, self.clock())
         self._hold = self._motor["position"].copy()
         self._goal = self._hold.copy()
         self.servos.write_goal_positions(self._goal)
@@ -123,8 +168,35 @@ class HandDriver:
         self.board.open()
         self._subscription = self.lc.subscribe(cfg.command_channel, self._on_command)
 
+    def start_receiver(self) -> bool:
+        """Handle LCM on a thread of its own (python ``lcm.LCM`` only: it needs ``fileno()``),
+        so that commands are stamped when they arrive; False if ``lc`` cannot."""
+        if self._receiver is not None:
+            return True
+        if not hasattr(self.lc, "fileno"):
+            return False
+        self._receiver = threading.Thread(target=self._receive_loop, name="hand-driver-lcm",
+                                          daemon=True)
+        self._receiver.start()
+        return True
+
+    def _receive_loop(self) -> None:
+        fd = self.lc.fileno()
+        while not self._stop.is_set():
+            try:
+                ready, _, _ = select.select([fd], [], [], 0.05)
+                if ready:
+                    self.lc.handle_timeout(0)
+            except Exception as e:  # a handler error must not end reception
+                with self._lock:
+                    self.last_rejection = f"LCM receive error: {e}"
+
     def shutdown(self) -> None:
         """Torque off (best effort), unsubscribe, close the ports."""
+        self._stop.set()
+        if self._receiver is not None:
+            self._receiver.join(timeout=1.0)
+            self._receiver = None
         try:
             if self.servos.port is not None:
                 self.servos.set_torque(False, raise_on_error=False)
@@ -143,75 +215,128 @@ class HandDriver:
     def run(self, duration: float | None = None) -> None:
         """Step at the status rate until stop(), Ctrl-C or ``duration`` s; then shutdown()."""
         period = 1.0 / self.cfg.status_rate
-        t_end = None if duration is None else time.monotonic() + duration
-        next_t = time.monotonic()
+        self.start_receiver()
+        t_end = None if duration is None else self.clock() + duration
+        next_t = self.clock()
         try:
-            while not self._stop.is_set() and (t_end is None or time.monotonic() < t_end):
+            while not self._stop.is_set() and (t_end is None or self.clock() < t_end):
                 self.step()
                 next_t += period
-                delay = next_t - time.monotonic()
+                if next_t < self.clock():
+                    next_t = self.clock()
+                delay = self.next_step_time(next_t) - self.clock()
                 if delay > 0:
                     self._stop.wait(delay)
-                else:
-                    next_t = time.monotonic()
         except KeyboardInterrupt:
             pass
         finally:
             self.shutdown()
 
+    def next_step_time(self, periodic: float) -> float:
+        """When run() starts the next step: the periodic time, or the moment the command
+        expires if that comes first (so the safe state is not entered late)."""
+        cmd = self._command
+        if cmd is None or self.safe_state:
+            return periodic
+        return min(periodic, cmd.arrival + self.cfg.command_timeout + 1e-4)
+
     # --- commands -------------------------------------------------------------------------------
     def _on_command(self, channel: str, data: bytes) -> None:
+        """LCM handler: stamp, decode and check a command; refuse (count, reason) anything
+        else. Never raises."""
+        arrival = self.clock()
         try:
-            msg = hand_command_t.decode(data)
-        except ValueError:
-            self.commands_rejected += 1
+            msg = decode_command(data)
+        except Exception as e:  # everything: a message must not stop the driver
+            with self._lock:
+                self.commands_rejected += 1
+                self.last_rejection = f"command refused: {e}"
             return
         q = np.asarray(msg.motor_position, float)
-        if not np.all(np.isfinite(q)):
-            self.commands_rejected += 1
-            return
         clamped_q = np.clip(q, self.motor_lower, self.motor_upper)
-        self._command = _Command(clamped_q, np.asarray([1 if b else 0 for b in msg.brake]),
-                                 clamped_q != q, int(msg.utime), self.clock())
-        self.commands_received += 1
+        with self._lock:
+            self._command = _Command(clamped_q, np.asarray([1 if b else 0 for b in msg.brake]),
+                                     clamped_q != q, int(msg.utime), arrival)
+            self.commands_received += 1
 
     # --- one cycle ------------------------------------------------------------------------------
     def step(self) -> hand_status_t | None:
         """One driver cycle. Returns the status message if one was published this step."""
-        while self.lc.handle_timeout(0) > 0:
-            pass
+        if self._receiver is None:
+            while self.lc.handle_timeout(0) > 0:
+                pass
         now = self.clock()
-        self.board.poll()
-        self._update_motor(self.servos.read_state())
-        self._update_joints()
-
-        cmd = self._command
-        fresh_cmd = cmd is not None and now - cmd.arrival <= self.cfg.command_timeout
-        if fresh_cmd:
-            self.safe_state = False
-            self._goal = cmd.motor_position.copy()
-            self._brakes = cmd.brakes.copy()
-        else:
-            if not self.safe_state:  # entering: hold where the motors are now
-                ok = self._motor["ok"]
-                self._hold = np.where(ok, self._motor["position"], self._goal)
-            self.safe_state = True
-            self._goal = self._hold.copy()
-            self._brakes = self.safe_brakes.copy()
+        self._decide(now)
         self.servos.write_goal_positions(self._goal)
         self.board.send_brakes(self._brakes)
+        self.board.poll()
+        self._update_motor(self.servos.read_state(), self.clock())
+        if self.servos.take_reconnected():
+            self._restore_servos()
+        self._update_joints()
+        if self._decide(self.clock()):  # the command expired during the reads
+            self.servos.write_goal_positions(self._goal)
+            self.board.send_brakes(self._brakes)
 
         if now - self._last_publish >= 1.0 / self.cfg.status_rate - 1e-4:
             self._last_publish = now
             return self.publish_status()
         return None
 
-    def _update_motor(self, state) -> None:
+    def _decide(self, now: float) -> bool:
+        """Set goals and brakes from the command or the safe state; True if the safe state
+        was entered now."""
+        with self._lock:
+            cmd = self._command
+        fresh_cmd = cmd is not None and now - cmd.arrival <= self.cfg.command_timeout
+        if fresh_cmd:
+            self.safe_state = False
+            self._goal = cmd.motor_position.copy()
+            self._brakes = cmd.brakes.copy()
+            return False
+        entering = not self.safe_state
+        if entering:  # hold where the motors are now
+            ok = self._motor["ok"]
+            self._hold = np.where(ok, self._motor["position"], self._goal)
+        self.safe_state = True
+        self._goal = self._hold.copy()
+        self._brakes = self.safe_brakes.copy()
+        return entering
+
+    def _restore_servos(self) -> None:
+        """After a Dynamixel reconnect: if a servo lost its torque (power cycled), configure
+        both again and hold their present positions (best effort; retried next reconnect)."""
+        from drake_hand.hardware.xm430 import ADDR_TORQUE_ENABLE
+
+        try:
+            torque = [self.servos._call(self.servos.ph.read1ByteTxRx, self.servos.port, i,
+                                        ADDR_TORQUE_ENABLE) for i in self.servos.ids]
+            if all(r is not None and r[1] == 0 and r[0] == 1 for r in torque):
+                return
+            self.servos.configure(self.servo.current_limit_units, self.cfg.position_p_gain)
+            state = self.servos.read_state()
+            self._update_motor(state, self.clock())
+            self._hold = np.where(state.ok, state.position, self._hold)
+            self._goal = self._hold.copy() if self.safe_state else self._goal
+            self.servos.write_goal_positions(self._goal)
+            self._torque = self.servos.set_torque(True, raise_on_error=False)
+        except (ServoBusError, AttributeError, TypeError) as e:
+            self.servos.last_error_text = [str(e)] * len(self.servos.ids)
+
+    def _update_motor(self, state, now: float) -> None:
         m = self._motor
         ok = state.ok
         for key in ("position", "velocity", "current", "hardware_error"):
             m[key] = np.where(ok, getattr(state, key), m[key])
         m["ok"] = ok.copy()
+        self._servo_good_time = np.where(ok, now, self._servo_good_time)
+
+    def servo_age(self) -> np.ndarray:
+        """s since each servo's last accepted reply (inf if none)."""
+        return self.clock() - self._servo_good_time
+
+    def servo_fresh(self) -> np.ndarray:
+        return self.servo_age() <= self.cfg.servo_stale_timeout
 
     def _update_joints(self) -> None:
         rep = self.board.latest
@@ -228,7 +353,7 @@ class HandDriver:
             if bits:
                 out.append(f"servo {dxl_id} hardware error 0x{bits:02X} "
                            f"({describe_hardware_error(bits)})")
-            if not m["ok"][i]:
+            if not self.servo_fresh()[i]:
                 out.append(f"servo {dxl_id} not responding")
         if not self.board.fresh:
             out.append("board stale" + (f": {self.board.last_error_text}"
@@ -264,12 +389,23 @@ class HandDriver:
         msg.board_frames_dropped = int(self.board.decoder.frames_dropped)
         msg.board_reports_missed = int(self.board.reports_missed)
         msg.board_reconnects = int(self.board.reconnects)
-        msg.servo_fresh = [bool(x) for x in m["ok"]]
+        msg.servo_fresh = [bool(x) for x in self.servo_fresh()]
+        msg.servo_age = [-1.0 if math.isinf(a) else float(a) for a in self.servo_age()]
         msg.servo_comm_errors = [int(x) for x in self.servos.comm_errors]
+        bus = self.servos
+        msg.servo_replies_dropped = [int(x) for x in getattr(bus, "replies_dropped", [0, 0])]
+        msg.servo_foreign_replies = int(getattr(bus, "foreign_replies", 0))
+        msg.servo_corrupt_replies = int(getattr(bus, "corrupt_replies", 0))
+        msg.servo_bytes_flushed = int(getattr(bus, "bytes_flushed", 0))
+        msg.servo_reconnects = int(getattr(bus, "reconnects", 0))
         cmd = self._command
         msg.command_clamped = [bool(x) for x in cmd.clamped] if cmd is not None else [False] * 2
         msg.safe_state = bool(self.safe_state)
         msg.last_command_utime = cmd.utime if cmd is not None else 0
+        with self._lock:
+            msg.commands_received = int(self.commands_received)
+            msg.commands_rejected = int(self.commands_rejected)
+            msg.last_rejection = self.last_rejection
         msg.fault_text = "; ".join(self.faults())
         return msg
 

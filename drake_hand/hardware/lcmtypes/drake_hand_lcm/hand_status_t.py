@@ -14,11 +14,11 @@ import struct
 
 class hand_status_t(object):
 
-    __slots__ = ["utime", "joint_position", "encoder_counts", "tof_range_mm", "tof_status", "motor_position", "motor_current", "motor_velocity", "motor_hardware_error", "motor_torque_enabled", "brake_state", "board_fresh", "board_age", "board_frames_dropped", "board_reports_missed", "board_reconnects", "servo_fresh", "servo_comm_errors", "command_clamped", "safe_state", "last_command_utime", "fault_text"]
+    __slots__ = ["utime", "joint_position", "encoder_counts", "tof_range_mm", "tof_status", "motor_position", "motor_current", "motor_velocity", "motor_hardware_error", "motor_torque_enabled", "brake_state", "board_fresh", "board_age", "board_frames_dropped", "board_reports_missed", "board_reconnects", "servo_fresh", "servo_age", "servo_comm_errors", "servo_replies_dropped", "servo_foreign_replies", "servo_corrupt_replies", "servo_bytes_flushed", "servo_reconnects", "command_clamped", "safe_state", "last_command_utime", "commands_received", "commands_rejected", "last_rejection", "fault_text"]
 
-    __typenames__ = ["int64_t", "double", "int32_t", "int16_t", "int16_t", "double", "double", "double", "int16_t", "boolean", "boolean", "boolean", "double", "int32_t", "int32_t", "int32_t", "boolean", "int32_t", "boolean", "boolean", "int64_t", "string"]
+    __typenames__ = ["int64_t", "double", "int32_t", "int16_t", "int16_t", "double", "double", "double", "int16_t", "boolean", "boolean", "boolean", "double", "int32_t", "int32_t", "int32_t", "boolean", "double", "int32_t", "int32_t", "int32_t", "int32_t", "int32_t", "int32_t", "boolean", "boolean", "int64_t", "int32_t", "int32_t", "string", "string"]
 
-    __dimensions__ = [None, [6], [6], [8], [8], [2], [2], [2], [2], [2], [6], None, None, None, None, None, [2], [2], [2], None, None, None]
+    __dimensions__ = [None, [6], [6], [8], [8], [2], [2], [2], [2], [2], [6], None, None, None, None, None, [2], [2], [2], [2], None, None, None, None, [2], None, None, None, None, None, None]
 
     def __init__(self):
         self.utime = 0
@@ -113,14 +113,45 @@ class hand_status_t(object):
 
         self.servo_fresh = [ False for dim0 in range(2) ]
         """
-        servo_fresh[i]: the last read of motor i succeeded.
+        servo_fresh[i]: servo i gave an accepted reply within servo_stale_timeout (its values are
+        the last accepted ones either way).
         LCM Type: boolean[2]
+        """
+
+        self.servo_age = [ 0.0 for dim0 in range(2) ]
+        """
+        Age of servo i's last accepted reply, s (-1 if none ever).
+        LCM Type: double[2]
         """
 
         self.servo_comm_errors = [ 0 for dim0 in range(2) ]
         """
         Cumulative failed servo transactions (timeouts, corrupt packets), per motor.
         LCM Type: int32_t[2]
+        """
+
+        self.servo_replies_dropped = [ 0 for dim0 in range(2) ]
+        """
+        Replies of servo i dropped by the checks (wrong length: late or short; error bits; twice
+        in one request), cumulative.
+        LCM Type: int32_t[2]
+        """
+
+        self.servo_foreign_replies = 0
+        """
+        Valid packets from an ID that was not asked, packets failing the CRC, and bytes flushed
+        before a request (late replies), cumulative over both servos.
+        LCM Type: int32_t
+        """
+
+        self.servo_corrupt_replies = 0
+        """ LCM Type: int32_t """
+        self.servo_bytes_flushed = 0
+        """ LCM Type: int32_t """
+        self.servo_reconnects = 0
+        """
+        Dynamixel port reopenings after a loss, cumulative.
+        LCM Type: int32_t
         """
 
         self.command_clamped = [ False for dim0 in range(2) ]
@@ -141,6 +172,17 @@ class hand_status_t(object):
         LCM Type: int64_t
         """
 
+        self.commands_received = 0
+        """
+        Commands accepted and refused (undecodable: truncated, wrong fingerprint, garbage; or
+        non-finite goals), cumulative; why the last one was refused ("" if none ever was).
+        LCM Type: int32_t
+        """
+
+        self.commands_rejected = 0
+        """ LCM Type: int32_t """
+        self.last_rejection = ""
+        """ LCM Type: string """
         self.fault_text = ""
         """
         Human-readable fault summary ("" when healthy), e.g. "servo 2 hw error 0x20".
@@ -168,9 +210,16 @@ class hand_status_t(object):
         buf.write(struct.pack('>6b', *self.brake_state[:6]))
         buf.write(struct.pack(">bdiii", self.board_fresh, self.board_age, self.board_frames_dropped, self.board_reports_missed, self.board_reconnects))
         buf.write(struct.pack('>2b', *self.servo_fresh[:2]))
+        buf.write(struct.pack('>2d', *self.servo_age[:2]))
         buf.write(struct.pack('>2i', *self.servo_comm_errors[:2]))
+        buf.write(struct.pack('>2i', *self.servo_replies_dropped[:2]))
+        buf.write(struct.pack(">iiii", self.servo_foreign_replies, self.servo_corrupt_replies, self.servo_bytes_flushed, self.servo_reconnects))
         buf.write(struct.pack('>2b', *self.command_clamped[:2]))
-        buf.write(struct.pack(">bq", self.safe_state, self.last_command_utime))
+        buf.write(struct.pack(">bqii", self.safe_state, self.last_command_utime, self.commands_received, self.commands_rejected))
+        __last_rejection_encoded = self.last_rejection.encode('utf-8')
+        buf.write(struct.pack('>I', len(__last_rejection_encoded)+1))
+        buf.write(__last_rejection_encoded)
+        buf.write(b"\0")
         __fault_text_encoded = self.fault_text.encode('utf-8')
         buf.write(struct.pack('>I', len(__fault_text_encoded)+1))
         buf.write(__fault_text_encoded)
@@ -203,10 +252,15 @@ class hand_status_t(object):
         self.board_fresh = bool(struct.unpack('b', buf.read(1))[0])
         self.board_age, self.board_frames_dropped, self.board_reports_missed, self.board_reconnects = struct.unpack(">diii", buf.read(20))
         self.servo_fresh = [bool(x) for x in struct.unpack('>2b', buf.read(2))]
+        self.servo_age = struct.unpack('>2d', buf.read(16))
         self.servo_comm_errors = struct.unpack('>2i', buf.read(8))
+        self.servo_replies_dropped = struct.unpack('>2i', buf.read(8))
+        self.servo_foreign_replies, self.servo_corrupt_replies, self.servo_bytes_flushed, self.servo_reconnects = struct.unpack(">iiii", buf.read(16))
         self.command_clamped = [bool(x) for x in struct.unpack('>2b', buf.read(2))]
         self.safe_state = bool(struct.unpack('b', buf.read(1))[0])
-        self.last_command_utime = struct.unpack(">q", buf.read(8))[0]
+        self.last_command_utime, self.commands_received, self.commands_rejected = struct.unpack(">qii", buf.read(16))
+        __last_rejection_len = struct.unpack('>I', buf.read(4))[0]
+        self.last_rejection = buf.read(__last_rejection_len)[:-1].decode('utf-8', 'replace')
         __fault_text_len = struct.unpack('>I', buf.read(4))[0]
         self.fault_text = buf.read(__fault_text_len)[:-1].decode('utf-8', 'replace')
         return self
@@ -214,7 +268,7 @@ class hand_status_t(object):
     @staticmethod
     def _get_hash_recursive(parents):
         if hand_status_t in parents: return 0
-        tmphash = (0xaa1fa8c2e43b1dcf) & 0xffffffffffffffff
+        tmphash = (0x33ac7eecd723741d) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None
