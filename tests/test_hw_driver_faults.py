@@ -140,3 +140,75 @@ def test_mutated_commands_never_stop_step(tail, cut):
     clock.t += 0.04
     drv.step()  # must not raise
     assert drv.commands_received + drv.commands_rejected >= 1
+
+
+# --- the safe state on time (item 3): injected clock, no sleeps --------------------------------
+def wait_until(cond, seconds=5.0):
+    """Bounded wait for another thread (not a timing assertion)."""
+    import time
+
+    t_end = time.monotonic() + seconds
+    while time.monotonic() < t_end:
+        if cond():
+            return True
+        time.sleep(0.002)
+    return cond()
+
+
+def test_commands_are_stamped_when_they_arrive_not_when_step_runs():
+    drv, clock = make_driver()
+    drv._subscription = drv.lc.subscribe(drv.cfg.command_channel, drv._on_command)
+    assert drv.start_receiver()
+    try:
+        drv.lc.publish(drv.cfg.command_channel, command())
+        assert wait_until(lambda: drv.commands_received == 1)  # handled without a step
+        t_arrival = clock.t
+        clock.t += 0.3  # the driver was busy: its next step starts 0.3 s later
+        drv.step()
+        assert not drv.safe_state
+        clock.t = t_arrival + drv.cfg.command_timeout + 1e-3
+        drv.step()
+        assert drv.safe_state  # 0.5 s after arrival, not 0.5 s after the step that saw it
+        assert drv.board.brakes[-1] == SAFE
+    finally:
+        drv.stop()
+        drv.shutdown()
+
+
+def test_safe_state_within_timeout_plus_one_period_for_any_step_phase():
+    period = 1.0 / 30.0
+    for phase in np.linspace(0.0, period, 7, endpoint=False):
+        drv, clock = make_driver()
+        clock.t = 100.0 + phase
+        drv._on_command("HAND_COMMAND", command())
+        t_last = clock.t
+        next_periodic = 100.0
+        entered = None
+        while clock.t < t_last + 2.0:
+            drv.step()
+            if drv.safe_state:
+                entered = clock.t
+                break
+            next_periodic += period
+            while next_periodic <= clock.t:
+                next_periodic += period
+            clock.t = drv.next_step_time(next_periodic)  # what run() sleeps until
+        assert entered is not None
+        assert entered - t_last <= drv.cfg.command_timeout + period, (phase, entered - t_last)
+        assert drv.board.brakes[-1] == SAFE
+
+
+def test_command_expiring_during_the_servo_reads_is_acted_on_in_that_step():
+    drv, clock = make_driver()
+    drv._on_command("HAND_COMMAND", command())
+    t_last = clock.t
+    real_read = drv.servos.read_state
+
+    def slow_read():  # the reads take 80 ms and the command expires meanwhile
+        clock.t += 0.08
+        return real_read()
+
+    drv.servos.read_state = slow_read
+    clock.t = t_last + drv.cfg.command_timeout - 0.04
+    drv.step()
+    assert drv.safe_state and drv.board.brakes[-1] == SAFE
