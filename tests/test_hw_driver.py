@@ -160,3 +160,17 @@ def test_keyboard_interrupt_disables_torque(rig, monkeypatch):
     monkeypatch.setattr(drv, "step", step)
     drv.run()
     assert servos.servos[1].get("torque_enable") == 0 and servos.servos[2].get("torque_enable") == 0
+
+
+def test_dynamixel_port_loss_reopened_servos_fresh_again(rig):
+    drv, servos, _, lc, statuses = rig
+    assert run_for(drv, lc, 1.0, command(), until=lambda s: all(s.servo_fresh))
+    servos.close_port()
+    assert run_for(drv, lc, 2.0, command(), until=lambda s: not any(s.servo_fresh))
+    assert "not responding" in drv.last_status.fault_text
+    for i in (1, 2):  # the servos lost power meanwhile: torque off
+        servos.servos[i].set("torque_enable", 0)
+    servos.reopen_port()
+    assert run_for(drv, lc, 3.0, command(), until=lambda s: all(s.servo_fresh)
+                   and s.servo_reconnects >= 1)
+    assert [servos.servos[i].get("torque_enable") for i in (1, 2)] == [1, 1]  # configured again

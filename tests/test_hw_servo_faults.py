@@ -88,3 +88,22 @@ def test_hardware_error_bits_reported_values_still_true(emu, bus):
     assert ok
     assert_only_true_values(states)
     assert "overheating" in bus.last_error_text[1]
+
+
+def test_vanished_port_reopened_with_backoff_and_servos_fresh_again(tmp_path):
+    with se.ServoEmulator(ids=(1, 2), link_path=tmp_path / "dxl") as emu:
+        bus = ServoBus(emu.path, ids=(1, 2), timeout_ms=20.0, reconnect_min=0.02,
+                       reconnect_max=0.1)
+        bus.open()
+        try:
+            _, ok = read_for(bus, 1.0, until=lambda st: st.ok.all())
+            assert ok
+            emu.close_port()
+            _, lost = read_for(bus, 2.0, until=lambda st: not st.ok.any() and not bus.is_open)
+            assert lost and "lost" in bus.port_error_text
+            emu.reopen_port()
+            _, back = read_for(bus, 3.0, until=lambda st: st.ok.all())
+            assert back and bus.reconnects == 1 and bus.take_reconnected()
+            assert not bus.take_reconnected()
+        finally:
+            bus.close()
