@@ -56,7 +56,8 @@ class Rig:
         self.station.GetInputPort("hand.motor_position_command").FixValue(self.ctx, motor)
         self.station.GetInputPort("hand.brake_command").FixValue(self.ctx, brakes)
 
-    def status(self, utime, motor=(0.5, 0.6), joints=(0.1,) * 6, brakes=(1,) * 6):
+    def status(self, utime, motor=(0.5, 0.6), joints=(0.1,) * 6, brakes=(1,) * 6,
+               board_fresh=True, servo_fresh=(True, True)):
         m = hand_status_t()
         m.utime = utime
         m.joint_position = list(joints)
@@ -64,8 +65,8 @@ class Rig:
         m.tof_range_mm = [10, 20, 30, 40, 50, 60, 70, 255]
         m.tof_status = [0] * 7 + [7]
         m.brake_state = [bool(b) for b in brakes]
-        m.board_fresh = True
-        m.servo_fresh = [True, True]
+        m.board_fresh = board_fresh
+        m.servo_fresh = list(servo_fresh)
         m.command_clamped = [False, True]
         self.bus.publish(self.cfg.status_channel, m.encode())
 
@@ -125,6 +126,37 @@ def test_stale_status_holds_motors_and_engages_brakes(scenario):
     assert r.out("hand.status_stale")[0] == 0
     np.testing.assert_allclose(r.commands[-1].motor_position, [3.0, 4.0])
     assert not any(r.commands[-1].brake)
+
+
+@pytest.mark.parametrize("source,flag", [
+    (dict(board_fresh=False), "board_stale"),
+    (dict(servo_fresh=(True, False)), "servo_right_not_responding"),
+    (dict(servo_fresh=(False, True)), "servo_left_not_responding")])
+def test_any_stale_source_holds_motors_and_engages_brakes(scenario, source, flag):
+    """Status still flowing, but the board (or a servo) behind it is stale: the controller's
+    goals must not pass (seen before: command_held 0, brakes released)."""
+    r = Rig(scenario, status_max_age=0.2)
+    r.command([3.0, 4.0], [0] * 6)
+    for k in range(3):
+        r.status(1000 + k, motor=(0.5, 0.6))
+        r.advance(1 / 30)
+    assert r.out("hand.command_held")[0] == 0
+    for k in range(3):
+        r.status(2000 + k, motor=(0.7, 0.8), **source)
+        r.advance(1 / 30)
+    assert r.out("hand.status_stale")[0] == 0  # the status itself is fresh
+    assert r.out("hand.command_held")[0] == 1
+    np.testing.assert_allclose(r.commands[-1].motor_position, [0.7, 0.8])
+    assert all(r.commands[-1].brake)
+    flags = dict(zip(FAULT_FLAGS, r.out("hand.fault_flags")))
+    assert flags[flag] == 1 and flags["status_stale"] == 0
+    s = status_state(r.station, r.ctx)
+    assert s["command_held"] and flag in s["faults"]
+    assert "held" in describe_status(r.station, r.ctx)
+    r.status(3000, motor=(0.7, 0.8))  # every source fresh again: commands pass
+    r.advance(0.05)
+    assert r.out("hand.command_held")[0] == 0
+    np.testing.assert_allclose(r.commands[-1].motor_position, [3.0, 4.0])
 
 
 def test_bad_pump_name_raises(scenario):

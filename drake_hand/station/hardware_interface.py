@@ -15,13 +15,16 @@ Ports (docs/architecture.md): inputs ``hand.motor_position_command`` (2, rad),
 Diagram time; with ``Simulator.set_target_realtime_rate(1.0)`` that is wall time),
 ``hand.status_stale`` (1: 1 when no status yet or older than ``status_max_age``),
 ``hand.fault_flags`` (``len(FAULT_FLAGS)``, 0/1 in the order of ``FAULT_FLAGS``) and
-``hand.command_held`` (1: the stale rule overrides the command). Diagnostics use the ``hw.``
+``hand.command_held`` (1: the stale rule overrides the command; the reason is on
+``hand.fault_flags``). Diagnostics use the ``hw.``
 prefix (``hw.brake_state``, ``hw.motor_velocity``, ``hw.motor_current``,
 ``hw.motor_position_commanded``, ``hw.brake_commanded``, ``hw.status`` (the hand_status_t)).
 There are no ``sim.*`` ports and no plant (``StationSimulator`` just advances time).
 
-Stale-status rule: while the status is stale the encoder sends the last *measured* motor
-positions (so the motors stop where they were last seen) and engages all six brakes. Before the
+Stale rule: while any source is stale -- the status itself (older than ``status_max_age``), the
+board behind it (``board_fresh`` false) or either servo (``servo_fresh`` false) -- the encoder
+sends the last *measured* motor positions (so the motors stop where they were last seen),
+engages all six brakes and sets ``hand.command_held``; ``hand.fault_flags`` says which source. Before the
 first status ever arrives the motor goals are sent as NaN, which the driver rejects, so it stays
 in its own safe state (holding the motors where they are, brakes = safe_brakes).
 
@@ -148,7 +151,8 @@ class StatusDecoder(LeafSystem):
     Every ``update_period`` s it compares the subscriber's message with the one it holds and,
     when it changed, stores the decoded copy and the arrival time (abstract state). Outputs are
     the held values; ``status_age`` = now - arrival (inf before the first message), and
-    ``status_stale`` = 1 when no message yet or age > ``max_age``.
+    ``status_stale`` = 1 when no message yet or age > ``max_age``; ``source_stale`` = 1 when
+    the status is stale or it says the board or either servo is (the stale rule's input).
     """
 
     def __init__(self, max_age: float, update_period: float = DEFAULT_UPDATE_PERIOD):
@@ -176,6 +180,8 @@ class StatusDecoder(LeafSystem):
         self.DeclareVectorOutputPort("status_age", 1, self._calc_age,
                                      {self.time_ticket(), self.abstract_state_ticket(self._state)})
         self.DeclareVectorOutputPort("status_stale", 1, self._calc_stale,
+                                     {self.time_ticket(), self.abstract_state_ticket(self._state)})
+        self.DeclareVectorOutputPort("source_stale", 1, self._calc_source_stale,
                                      {self.time_ticket(), self.abstract_state_ticket(self._state)})
         self.DeclareVectorOutputPort("fault_flags", len(FAULT_FLAGS), self._calc_flags,
                                      {self.time_ticket(), self.abstract_state_ticket(self._state)})
@@ -208,6 +214,17 @@ class StatusDecoder(LeafSystem):
     def _calc_stale(self, context, out: BasicVector):
         out.SetFromVector([float(self.stale(context))])
 
+    def source_stale(self, context) -> bool:
+        """The status is stale, or it reports the board or a servo stale."""
+        if self.stale(context):
+            return True
+        f = dict(zip(FAULT_FLAGS, self._snap(context).flags))
+        return bool(f["board_stale"] or f["servo_left_not_responding"]
+                    or f["servo_right_not_responding"])
+
+    def _calc_source_stale(self, context, out: BasicVector):
+        out.SetFromVector([float(self.source_stale(context))])
+
     def _calc_flags(self, context, out: BasicVector):
         snap = self._snap(context)
         flags = snap.flags.copy()
@@ -222,9 +239,10 @@ class StatusDecoder(LeafSystem):
 
 # ----------------------------------------------------------------------------- encoder
 class CommandEncoder(LeafSystem):
-    """hand.* commands -> hand_command_t, with the stale-status rule.
+    """hand.* commands -> hand_command_t, with the stale rule.
 
-    Inputs ``motor_position_command`` (2), ``brake_command`` (6), ``status_stale`` (1),
+    Inputs ``motor_position_command`` (2), ``brake_command`` (6), ``source_stale`` (1: the
+    status, the board or a servo is stale),
     ``status_received`` (1), ``motor_position_measured`` (2). Outputs ``hand_command``
     (hand_command_t), ``motor_position_commanded`` (2), ``brake_commanded`` (6),
     ``command_held`` (1). Fresh status: the inputs pass through (non-finite motor goals are
@@ -236,7 +254,7 @@ class CommandEncoder(LeafSystem):
         super().__init__()
         self._u = self.DeclareVectorInputPort("motor_position_command", 2)
         self._b = self.DeclareVectorInputPort("brake_command", 6)
-        self._stale = self.DeclareVectorInputPort("status_stale", 1)
+        self._stale = self.DeclareVectorInputPort("source_stale", 1)
         self._received = self.DeclareVectorInputPort("status_received", 1)
         self._meas = self.DeclareVectorInputPort("motor_position_measured", 2)
         self.DeclareAbstractOutputPort("hand_command", lambda: AbstractValue.Make(hand_command_t()),
@@ -305,7 +323,7 @@ def MakeHardwareInterface(scenario, meshcat=None, lcm=None,
                                                                  update_period))
     builder.Connect(sub.get_output_port(), dec.GetInputPort("hand_status"))
     enc = builder.AddNamedSystem("command_encoder", CommandEncoder())
-    for name in ("status_stale", "status_received", "motor_position_measured"):
+    for name in ("source_stale", "status_received", "motor_position_measured"):
         builder.Connect(dec.GetOutputPort(name), enc.GetInputPort(name))
     pub = builder.AddNamedSystem("command_publisher", LcmPublisherSystem.Make(
         channel=cfg.command_channel, lcm_type=hand_command_t, lcm=lcm,
@@ -354,7 +372,7 @@ def describe_status(station, station_context) -> str:
     age = "never received" if math.isinf(s["age"]) else f"age {s['age']:.3f} s"
     line = f"status {'STALE' if s['stale'] else 'fresh'} ({age})"
     if s["command_held"]:
-        line += ": motors held, all brakes engaged"
+        line += ": commands held (motors at their last measured positions, all brakes engaged)"
     if s["faults"]:
         line += "; faults: " + ", ".join(s["faults"])
     if s["fault_text"]:
