@@ -113,3 +113,44 @@ def test_random_streams_never_raise_never_yield_bad_crc(chunks):
 def test_frames_after_delimiter_survive_garbage(pairs):
     stream = b"".join(g + b"\x00" + bp.encode(m) for g, m in pairs)
     assert bp.FrameDecoder().feed(stream) == [m for _, m in pairs]
+
+
+# --- every limit of docs/board_protocol.md (issue 13) -------------------------------------------
+def _frame(mtype, body):
+    head = bytes((bp.PROTOCOL_VERSION, mtype)) + bytes(body)
+    payload = head + struct.pack("<H", bp.crc16(head))
+    return payload, cobs.encode(payload) + b"\x00"
+
+
+def test_error_frame_at_the_payload_limit_accepted_one_over_dropped():
+    ok_payload, ok = _frame(bp.MsgType.ERROR, b"\x04" + b"x" * 59)  # 64-byte payload
+    over_payload, over = _frame(bp.MsgType.ERROR, b"\x04" + b"x" * 60)  # 65 bytes
+    assert len(ok_payload) == bp.MAX_PAYLOAD and len(over_payload) == bp.MAX_PAYLOAD + 1
+    dec = bp.FrameDecoder()
+    assert dec.feed(ok + over + bp.encode(bp.Ping(3))) == [bp.Error(4, "x" * 59), bp.Ping(3)]
+    assert dec.frames_dropped == 1
+    with pytest.raises(bp.FrameError) as e:
+        bp.decode_payload(over_payload)
+    assert e.value.kind == "overlong"
+
+
+@pytest.mark.parametrize("mtype,body", [
+    (bp.MsgType.ERROR, b"\x04tof \xff init"),  # text not ASCII
+    (bp.MsgType.BRAKE_COMMAND, b"\x40"),  # bit 6 must be 0
+    (bp.MsgType.BRAKE_COMMAND, b"\x80"),  # bit 7 must be 0
+    (bp.MsgType.STATE_REPORT, bp.StateReport(encoder_counts=(4096, 0, 0, 0, 0, 0)).body()),
+    (bp.MsgType.PONG, bp.Pong(1).body() + b"\x00"),  # one byte too long
+])
+def test_out_of_range_fields_dropped(mtype, body):
+    _, frame = _frame(mtype, body)
+    dec = bp.FrameDecoder()
+    assert dec.feed(frame + bp.encode(bp.Ping(9))) == [bp.Ping(9)]
+    assert dec.frames_dropped == 1
+
+
+def test_longest_valid_frame_plus_one_byte_without_delimiter_dropped():
+    _, ok = _frame(bp.MsgType.ERROR, b"\x04" + b"x" * 59)
+    assert len(ok) - 1 == bp.MAX_ENCODED  # the longest encoded frame fits exactly
+    dec = bp.FrameDecoder()
+    assert dec.feed(b"\x01" * (bp.MAX_ENCODED + 1) + b"\x00" + ok) == [bp.Error(4, "x" * 59)]
+    assert dec.overlong_errors == 1

@@ -28,8 +28,14 @@ NUM_TOF = 8
 NUM_BRAKES = 6
 #: Largest decoded payload accepted (version + type + body + CRC), bytes.
 MAX_PAYLOAD = 64
-#: Largest encoded frame accepted between two delimiters, bytes.
-MAX_ENCODED = MAX_PAYLOAD + MAX_PAYLOAD // 254 + 2
+#: Largest encoded frame accepted between two delimiters, bytes: COBS adds one byte per 254
+#: (65 for a 64-byte payload; 66 with the delimiter).
+MAX_ENCODED = MAX_PAYLOAD + -(-MAX_PAYLOAD // 254)
+#: Largest ERROR text, bytes (64 - version, type, code, CRC).
+MAX_ERROR_TEXT = MAX_PAYLOAD - 5
+#: Largest raw encoder reading (12-bit) and VL6180X range status (4 bits).
+MAX_ENCODER_COUNT = 4095
+MAX_TOF_STATUS = 15
 
 _CRC = Calculator(Crc16.IBM_3740, optimized=True)
 
@@ -113,6 +119,10 @@ class StateReport:
     @classmethod
     def from_body(cls, body: bytes) -> "StateReport":
         v = struct.unpack(cls.FORMAT, body)
+        if max(v[1:7]) > MAX_ENCODER_COUNT:
+            raise ValueError(f"encoder count {max(v[1:7])} > {MAX_ENCODER_COUNT}")
+        if max(v[15:23]) > MAX_TOF_STATUS:
+            raise ValueError(f"ToF range status {max(v[15:23])} > {MAX_TOF_STATUS}")
         return cls(v[0], tuple(v[1:7]), tuple(v[7:15]), tuple(v[15:23]), v[23], v[24])
 
     @property
@@ -134,7 +144,10 @@ class BrakeCommand:
 
     @classmethod
     def from_body(cls, body: bytes) -> "BrakeCommand":
-        return cls(*struct.unpack(cls.FORMAT, body))
+        (mask,) = struct.unpack(cls.FORMAT, body)
+        if mask & 0xC0:
+            raise ValueError(f"brake mask 0x{mask:02X}: bits 6 and 7 must be 0")
+        return cls(mask)
 
 
 @dataclass(frozen=True)
@@ -146,13 +159,17 @@ class Error:
     TYPE: ClassVar[int] = MsgType.ERROR
 
     def body(self) -> bytes:
-        return struct.pack("<B", self.code) + self.text.encode("ascii", "replace")[:MAX_PAYLOAD - 5]
+        return struct.pack("<B", self.code) + self.text.encode("ascii", "replace")[:MAX_ERROR_TEXT]
 
     @classmethod
     def from_body(cls, body: bytes) -> "Error":
         if len(body) < 1:
             raise struct.error("ERROR body too short")
-        return cls(body[0], body[1:].decode("ascii", "replace"))
+        if len(body) - 1 > MAX_ERROR_TEXT:
+            raise ValueError(f"ERROR text of {len(body) - 1} bytes > {MAX_ERROR_TEXT}")
+        if any(b >= 0x80 for b in body[1:]):
+            raise ValueError("ERROR text is not ASCII")
+        return cls(body[0], body[1:].decode("ascii"))
 
 
 class ErrorCode:
@@ -197,6 +214,9 @@ def decode_payload(payload: bytes) -> Message:
     """Parse a decoded (un-COBSed) payload; raises FrameError (with ``.kind``) when invalid."""
     if len(payload) < 4:
         raise FrameError("short", f"payload of {len(payload)} bytes is shorter than 4")
+    if len(payload) > MAX_PAYLOAD:
+        raise FrameError("overlong", f"payload of {len(payload)} bytes is longer than "
+                                     f"{MAX_PAYLOAD}")
     head, (crc,) = payload[:-2], struct.unpack("<H", payload[-2:])
     if crc16(head) != crc:
         raise FrameError("crc", f"CRC 0x{crc:04X} != computed 0x{crc16(head):04X}")
