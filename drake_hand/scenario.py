@@ -241,19 +241,134 @@ def load_scenario(filename: str | Path | None = None, data: str | None = None) -
     """Loads and validates a scenario; `filename=None` gives the default scenario.
 
     `data` (YAML text) overrides fields on top of the file, as in Drake's hardware_sim.
-    Raises ScenarioError with a one-line message naming the field on bad input.
+    Raises ScenarioError with a one-line message naming the field and the value on bad input:
+    malformed YAML, an empty, null or binary file, a wrong type anywhere, a non-finite number in
+    any float or list field, a zero or negative rate, count, duration or gain, a bad range.
     """
     path = Path(filename) if filename is not None else default_scenario_path()
     if not path.is_file():
         raise ScenarioError(f"scenario file not found: {path}")
-    try:
-        scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
-        if data:
-            scenario = yaml_load_typed(schema=Scenario, data=data, defaults=scenario)
-    except RuntimeError as e:  # yaml_load_typed reports unknown keys / bad types this way
-        raise ScenarioError(f"{path.name}: {_first_line(e)}") from None
+    scenario = Scenario()
+    for source, text in ((path.name, _read_text(path)), ("overrides", data)):
+        if source == "overrides" and not data:
+            continue
+        raw = _parse_mapping(source, text)
+        _check_types(raw, Scenario, "", source)
+        try:
+            scenario = yaml_load_typed(schema=Scenario, data=text, defaults=scenario)
+        except Exception as e:  # anything _check_types did not foresee: still one line
+            raise ScenarioError(f"{source}: {_first_line(e)}") from None
     validate(scenario)
     return scenario
+
+
+def _read_text(path: Path) -> str:
+    raw = path.read_bytes()
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{path.name}: not a YAML text file (byte 0x{raw[e.start]:02X} at "
+                            f"offset {e.start} is not UTF-8)") from None
+
+
+class _AnyTagLoader(__import__("yaml").SafeLoader):
+    """PyYAML loader that keeps Drake's variant tags (``!Cylinder``) as ``{"_tag": ...}``."""
+
+
+def _construct_tagged(loader, suffix, node):
+    import yaml
+
+    if isinstance(node, yaml.MappingNode):
+        value = loader.construct_mapping(node, deep=True)
+    elif isinstance(node, yaml.SequenceNode):
+        value = {"_value": loader.construct_sequence(node, deep=True)}
+    else:
+        value = {"_value": loader.construct_scalar(node)}
+    return {"_tag": suffix, **value}
+
+
+_AnyTagLoader.add_multi_constructor("!", _construct_tagged)
+
+
+def _parse_mapping(source: str, text: str) -> dict:
+    """The YAML document as a dict; ScenarioError (one line) for syntax errors, an empty or
+    null document, or a root that is not a mapping."""
+    import yaml
+
+    if "\x00" in text:
+        raise ScenarioError(f"{source}: not a YAML text file (contains NUL bytes)")
+    try:
+        raw = yaml.load(text, Loader=_AnyTagLoader)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(e, "problem", None) or _first_line(e)
+        raise ScenarioError(f"{source}: malformed YAML{where}: {problem}") from None
+    if raw is None:
+        raise ScenarioError(f"{source}: empty (or null) document: expected a mapping of "
+                            "sections such as object:, servo:, estimator:")
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{source}: the document is {raw!r:.60}: expected a mapping of "
+                            "sections such as object:, servo:, estimator:")
+    return raw
+
+
+def _type_name(tp) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _check_types(raw, schema, prefix: str, source: str) -> None:
+    """Walk the raw YAML mapping along the dataclass `schema`: every key known, every value of
+    the field's type (float: a number; int: an integer; str; bool; list[float]: a list of
+    numbers; a nested dataclass: a mapping). Raises ScenarioError "field = value: why"."""
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{prefix or source} = {raw!r}: must be a mapping of fields of "
+                            f"{schema.__name__}")
+    hints = typing.get_type_hints(schema)
+    for key, value in raw.items():
+        if key == "_tag":
+            continue
+        name = f"{prefix}.{key}" if prefix else str(key)
+        if key not in hints:
+            raise ScenarioError(f"{name}: unknown field of {schema.__name__} (known: "
+                                f"{', '.join(hints)})")
+        _check_value(value, hints[key], name, source)
+
+
+def _check_value(value, tp, name: str, source: str) -> None:
+    def bad(why):
+        raise ScenarioError(f"{name} = {value!r}: {why}")
+
+    origin = typing.get_origin(tp)
+    if dc.is_dataclass(tp):
+        _check_types(value, tp, name, source)
+    elif origin is typing.Union:
+        options = {t.__name__: t for t in typing.get_args(tp)}
+        if not isinstance(value, dict):
+            bad(f"must be one of !{', !'.join(options)} with its fields")
+        tag = value.get("_tag")
+        if tag is not None and tag not in options:
+            bad(f"unknown type !{tag}: expected one of !{', !'.join(options)}")
+        if tag is not None:
+            _check_types(value, options[tag], f"{name}({tag})", source)
+    elif tp is bool:
+        if not isinstance(value, bool):
+            bad("must be true or false")
+    elif tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            bad("must be a number")
+    elif tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            bad("must be an integer")
+    elif tp is str:
+        if not isinstance(value, str):
+            bad("must be a string")
+    elif origin is list:
+        (item,) = typing.get_args(tp)
+        if not isinstance(value, list):
+            bad(f"must be a list of {_type_name(item)}")
+        for i, v in enumerate(value):
+            _check_value(v, item, f"{name}[{i}]", source)
 
 
 def load_hardware_config(filename: str | Path | None = None) -> HardwareConfig:
@@ -295,21 +410,72 @@ def _first_line(e: Exception) -> str:
 
 def _positive(name: str, value: float) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise ScenarioError(f"{name} must be a positive number, got {value!r}")
+        raise ScenarioError(f"{name} = {value!r}: must be a positive number")
 
 
 def _one_of(name: str, value: str, allowed: tuple[str, ...]) -> None:
     if value not in allowed:
-        raise ScenarioError(f"{name} must be one of {', '.join(allowed)}; got {value!r}")
+        raise ScenarioError(f"{name} = {value!r}: must be one of {', '.join(allowed)}")
 
 
 def _length(name: str, value: list, n: int) -> None:
     if len(value) != n:
-        raise ScenarioError(f"{name} must have {n} entries, got {len(value)}: {value!r}")
+        raise ScenarioError(f"{name} = {value!r}: must have {n} entries, has {len(value)}")
+
+
+#: Fields that must be > 0 wherever they appear (rates, counts, durations, gains), by name or
+#: by suffix; lists named here must have every entry > 0. Checked by `check_fields`.
+POSITIVE_FIELDS = ("num_particles", "samples", "horizon", "cone_rays", "workers", "bits",
+                   "kp", "c1", "c2", "lambda_", "sigma_mm", "spool_radius", "moment_arms",
+                   "initial_std", "rollout_planar_damping", "counts_per_revolution",
+                   "torque_constant", "current_limit", "success_distance", "mass")
+POSITIVE_SUFFIXES = ("_hz", "time_step", "_period", "_duration", "timeout", "timeout_after_contact",
+                     "horizon_step", "_max_mm")
+#: Fields that must be >= 0 (standard deviations, probabilities, margins, damping gains).
+NON_NEGATIVE_FIELDS = ("kd", "noise_std_mm", "motion_noise_std", "fiducial_noise_std",
+                       "glitch_probability", "slack_margin", "profile_velocity", "stall_decisions",
+                       "min_range_mm", "cone_half_angle_deg", "mu_table",
+                       "mu_fingertip", "seed")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def check_fields(obj, prefix: str) -> None:
+    """Generic walk over a scenario dataclass: every float (and every number in a list) finite;
+    the fields of `POSITIVE_FIELDS` / `POSITIVE_SUFFIXES` > 0, of `NON_NEGATIVE_FIELDS` >= 0.
+    Raises ScenarioError "field = value: why" for the first bad one."""
+    for f in dc.fields(obj):
+        value = getattr(obj, f.name)
+        name = f"{prefix}.{f.name}"
+        if dc.is_dataclass(value):
+            check_fields(value, name)
+            continue
+        items = list(enumerate(value)) if isinstance(value, list) else [(None, value)]
+        positive = f.name in POSITIVE_FIELDS or f.name.endswith(POSITIVE_SUFFIXES)
+        non_negative = f.name in NON_NEGATIVE_FIELDS
+        for i, v in items:
+            if not _is_number(v):
+                continue
+            where = name if i is None else f"{name}[{i}]"
+            if not math.isfinite(v):
+                raise ScenarioError(f"{where} = {v!r}: must be a finite number")
+            if positive and v <= 0:
+                raise ScenarioError(f"{where} = {v!r}: must be a positive number")
+            if non_negative and v < 0:
+                raise ScenarioError(f"{where} = {v!r}: must be >= 0")
 
 
 def validate(s: Scenario) -> None:
-    """Checks ranges and enumerations; raises ScenarioError naming the first bad field."""
+    """Checks every field (`check_fields`), then ranges and enumerations; raises ScenarioError
+    naming the first bad field and its value."""
+    for f in dc.fields(s):
+        section = getattr(s, f.name)
+        if f.name == "servo":
+            continue  # ServoConfig.validate below names its own fields
+        if dc.is_dataclass(section):
+            check_fields(section, f.name)
     shape = s.object.shape
     kind = type(shape).__name__
     if isinstance(shape, Box):
@@ -340,7 +506,7 @@ def validate(s: Scenario) -> None:
     except ConfigError as e:
         raise ScenarioError(str(e)) from None
     if not 1 <= s.encoders.bits <= 16:
-        raise ScenarioError(f"encoders.bits must be in 1..16, got {s.encoders.bits}")
+        raise ScenarioError(f"encoders.bits = {s.encoders.bits!r}: must be in 1..16")
     _positive("encoders.rate_hz", s.encoders.rate_hz)
     t = s.tof
     _positive("tof.rate_hz", t.rate_hz)
