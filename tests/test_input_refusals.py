@@ -129,8 +129,12 @@ def test_replay_of_truncated_log_is_one_line(tmp_path):
     path = tmp_path / "s.lcmlog"
     write_status_log(path, msgs)
     data = path.read_bytes()
-    path.write_bytes(data[:-20])  # the last message cut short
+    assert _cli(["replay", str(path)]).exit_code == 0  # whole log: no warning
+    path.write_bytes(data[:-20])  # the last message cut short: replayed up to it, one warning
     r = _cli(["replay", str(path)])
-    assert r.exit_code in (1, 2) and "Traceback" not in r.output, r.output
-    lines = [ln for ln in r.output.strip().splitlines() if ln.startswith("error")]
-    assert len(lines) == 1 and "s.lcmlog" in lines[0], r.output
+    assert r.exit_code == 0 and "Traceback" not in r.output, r.output
+    lines = [ln for ln in r.output.strip().splitlines() if ln.startswith("warning")]
+    assert len(lines) == 1 and "s.lcmlog" in lines[0] and "truncated" in lines[0], r.output
+    assert "replayed 4 messages" in r.output
+    path.write_bytes(b"\x01garbage" * 30)  # not a log at all
+    _one_error_line(_cli(["replay", str(path)]), "s.lcmlog")

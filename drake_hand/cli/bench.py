@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from drake_hand.cli.common import load_scenario_or_exit, write_json
+from drake_hand.cli.common import check_number, check_writable, load_scenario_or_exit, write_json
 
 
 def register(app: typer.Typer, bench_app: typer.Typer) -> None:
@@ -23,6 +23,10 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         from drake_hand.experiments.bench import bench_pf
         from drake_hand.experiments.machine import machine_info
 
+        check_number("--particles", particles, minimum=1)
+        check_number("--steps", steps, minimum=1)
+        check_number("--large", large, minimum=0)
+        check_writable("--json", json)
         sc = load_scenario_or_exit(scenario)
         res = bench_pf(sc, particles, steps, echo=typer.echo)
         res["targets"] = {"sensor_update_ms": 1.0, "step_ms": 33.0, "large_rate_hz": 30.0}
@@ -47,6 +51,10 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         """Time one hybrid-MPPI decision (297 x 10) from a mid-task grasp; rollout fidelity."""
         from drake_hand.experiments.bench import bench_mppi
 
+        check_number("--repeats", repeats, minimum=1)
+        check_number("--workers", workers, minimum=1)
+        check_number("--rollout-time-step", rollout_time_step, positive=True)
+        check_writable("--json", json_out)
         s = load_scenario_or_exit(scenario)
         if rollout_time_step is not None:
             s.controller.rollout_time_step = rollout_time_step

@@ -9,7 +9,13 @@ from typing import Optional
 
 import typer
 
-from drake_hand.cli.common import load_scenario_or_exit, write_json, write_replay
+from drake_hand.cli.common import (
+    check_number,
+    check_writable,
+    load_scenario_or_exit,
+    write_json,
+    write_replay,
+)
 
 
 class Sensing(str, Enum):
@@ -83,6 +89,10 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         duration: Optional[float] = typer.Option(None, help="Stop after this much (simulated) time."),
     ):
         """Run the paper's task once: approach, then MPPI moves the object to the goal."""
+        check_number("--seed", seed, minimum=0)
+        check_number("--duration", duration, positive=True)
+        check_writable("--json", json_out)
+        check_writable("--html", html)
         s = load_scenario_or_exit(scenario)
         if sensing is not None:
             s.estimator.sensing = sensing.value
@@ -122,6 +132,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         )
         from drake_hand.experiments.trial import run_trial
 
+        check_number("--trials", trials, minimum=1)
+        check_writable("--out", out, directory=True)
         s = load_scenario_or_exit(scenario)
         modes = [m.strip() for m in sensing.split(",") if m.strip()]
         for m in modes:

@@ -96,6 +96,36 @@ def check_devices(cfg: HardwareConfig, echo=typer.echo) -> list[str]:
     return problems
 
 
+def check_log(path: Path) -> str:
+    """Refuse (exit 2, one line) a file that is not an LCM log; '' if it is whole, else one
+    line saying its last event is cut short (the complete ones are still replayed)."""
+    import lcm
+
+    if not Path(path).is_file():
+        _fail(f"log {path} not found")
+    try:
+        log = lcm.EventLog(str(path), "r")
+        events, end = 0, 0
+        while True:
+            try:
+                ev = log.read_next_event()
+            except OSError:
+                break
+            if ev is None:
+                break
+            events, end = events + 1, log.tell()
+        size = log.size()
+        log.close()
+    except Exception as e:
+        _fail(f"log {path}: not readable as an LCM log ({e})", 2)
+    if events == 0:
+        _fail(f"log {path}: no complete LCM event in {size} bytes (not an LCM log?)", 2)
+    if end < size:
+        return (f"log {path}: the last {size - end} bytes are a truncated event (ignored); "
+                f"{events} complete events")
+    return ""
+
+
 def register(app: typer.Typer, bench_app: typer.Typer) -> None:
     @app.command("driver")
     def driver(
@@ -158,9 +188,13 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                                                  "(default: until Ctrl-C)."),
     ) -> None:
         """Emulate the servos and the board on pseudo-terminals until Ctrl-C (or --duration)."""
+        from drake_hand.cli.common import check_number, check_writable
         from drake_hand.emulation.emulated_hand import EmulatedHand
         from drake_hand.hardware.driver import HandDriver
 
+        check_number("--duration", duration, positive=True)
+        check_number("--realtime-rate", realtime_rate, positive=True)
+        check_writable("--html", html)
         if physics not in ("sim", "internal"):
             _fail(f"--physics {physics!r}: expected 'sim' or 'internal'", 2)
         if html is not None and physics != "sim":
@@ -246,9 +280,16 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         --duration."""
         from pydrake.geometry import Meshcat
 
-        from drake_hand.cli.common import load_scenario_or_exit, write_replay
+        from drake_hand.cli.common import (
+            check_number,
+            check_writable,
+            load_scenario_or_exit,
+            write_replay,
+        )
         from drake_hand.experiments.teleop import run_teleop
 
+        check_number("--duration", duration, positive=True)
+        check_writable("--html", html)
         s = load_scenario_or_exit(scenario)
         cfg = _load(config, lcm_url=lcm_url) if hardware else None
         meshcat = Meshcat()
@@ -276,9 +317,11 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         meshcat: bool = typer.Option(False, "--meshcat", help="Serve the live viewer."),
     ) -> None:
         """Feed a logged hand_status_t stream to the particle filter offline; show / write it."""
-        from drake_hand.cli.common import load_scenario_or_exit, write_replay
+        from drake_hand.cli.common import check_writable, load_scenario_or_exit, write_replay
         from drake_hand.experiments.replay import replay_log
 
+        check_writable("--html", html)
+        warning = check_log(log)
         s = load_scenario_or_exit(scenario)
         cfg = _load(config)
         if sensing is not None and sensing not in ("proximity", "tactile"):
@@ -295,6 +338,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                            channel=channel or cfg.status_channel, echo=typer.echo)
         except (FileNotFoundError, ValueError) as e:
             _fail(str(e))
+        if warning:
+            typer.echo(f"warning: {warning}", err=True)
         e = r["estimates"][-1]
         typer.echo(f"replayed {len(r['times'])} messages ({r['times'][-1]:.2f} s); final "
                    f"estimate ({e[0] * 1e3:.1f}, {e[1] * 1e3:.1f}) mm")

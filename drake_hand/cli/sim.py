@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from drake_hand.cli.common import load_scenario_or_exit, write_replay
+from drake_hand.cli.common import check_number, check_writable, load_scenario_or_exit, write_replay
 
 
 def register(app: typer.Typer, bench_app: typer.Typer) -> None:
@@ -20,6 +20,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         meshcat: bool = typer.Option(False, "--meshcat", help="Serve the live viewer and print its URL."),
     ):
         """Run the simulated station open loop: the hand closes on the object, joint by joint."""
+        check_number("--duration", duration, positive=True)
+        check_writable("--html", html)
         s = load_scenario_or_exit(scenario)
         mc = None
         if html is not None or meshcat:
