@@ -186,6 +186,11 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                                             "emulated (simulated) world here (--physics sim)."),
         duration: Optional[float] = typer.Option(None, help="Stop after this many wall s "
                                                  "(default: until Ctrl-C)."),
+        fault: Optional[list[str]] = typer.Option(
+            None, "--fault", help="Inject a fault (repeatable): TARGET:KIND[=VALUE][@START]. "
+            "servoN: late=DUR, short, badcrc, bitflip, foreign, silent, hwerror=BITS; board: "
+            "corrupt[=FRACTION], silent[=DUR], portloss[=DUR]. E.g. servo2:late=60ms, "
+            "servo1:hwerror=0x20@3s, board:portloss=2s@5s."),
     ) -> None:
         """Emulate the servos and the board on pseudo-terminals until Ctrl-C (or --duration)."""
         from drake_hand.cli.common import check_number, check_writable
@@ -195,6 +200,12 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         check_number("--duration", duration, positive=True)
         check_number("--realtime-rate", realtime_rate, positive=True)
         check_writable("--html", html)
+        from drake_hand.emulation.faults import FaultError, FaultSchedule, parse_fault
+
+        try:
+            faults = [parse_fault(f) for f in (fault or [])]
+        except FaultError as e:
+            _fail(str(e), 2)
         if physics not in ("sim", "internal"):
             _fail(f"--physics {physics!r}: expected 'sim' or 'internal'", 2)
         if html is not None and physics != "sim":
@@ -202,6 +213,10 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         from drake_hand.cli.common import load_scenario_or_exit
 
         cfg = _load(config)
+        for f in faults:
+            if f.target != "board" and f.target not in cfg.servo_ids:
+                _fail(f"--fault servo{f.target}: no servo {f.target} (servo_ids "
+                      f"{cfg.servo_ids})", 2)
         scn = load_scenario_or_exit(scenario)
         sim_physics = meshcat = None
         if physics == "sim":
@@ -219,6 +234,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         if sim_physics is not None:
             sim_physics.attach(hand)
         hand.start()
+        schedule = FaultSchedule(hand, faults, echo=typer.echo).start() if faults else None
         typer.echo(f"dynamixel port: {hand.dynamixel_port}")
         typer.echo(f"board port: {hand.board_port}")
         typer.echo(f"physics: {physics}" + (f" (simulated station, realtime rate "
@@ -247,6 +263,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         except KeyboardInterrupt:
             pass
         finally:
+            if schedule is not None:
+                schedule.stop()
             if drv is not None:
                 drv.stop()
                 drv_thread.join(timeout=5.0)

@@ -8,7 +8,8 @@ the emulator's monotonic time (s) and the 6 current brake states (1 = engaged), 
 read joint angles and ToF ranges from the simulated station and lock/unlock its joints.
 
 Fault injection: ``corrupt_reports(n)``, ``truncate_reports(n)``, ``drop_reports(n)``,
-``close_port()`` / ``reopen_port()``.
+``set_corrupt_fraction(p)`` (that fraction of all reports from now on), ``set_silent(bool)`` (no
+reports, no replies), ``close_port()`` / ``reopen_port()``.
 """
 
 from __future__ import annotations
@@ -72,6 +73,8 @@ class BoardEmulator:
         self._brake_mask = 0x3F  # all engaged at power-up
         self._seq = 0
         self._faults = _Faults()
+        self._corrupt_fraction = 0.0
+        self._silent = False
         self._rng = random.Random(seed)
         self.decoder = bp.FrameDecoder()
         self.reports_sent = 0
@@ -146,6 +149,16 @@ class BoardEmulator:
         with self._lock:
             self._faults.drop += n
 
+    def set_corrupt_fraction(self, p: float) -> None:
+        """From now on corrupt each report with probability ``p`` (0 = none)."""
+        with self._lock:
+            self._corrupt_fraction = float(p)
+
+    def set_silent(self, silent: bool = True) -> None:
+        """While silent the board sends nothing (no reports, no PONG) and ignores commands."""
+        with self._lock:
+            self._silent = bool(silent)
+
     def close_port(self) -> None:
         """The device vanishes (pty closed, link removed); reports stop."""
         self.port.close()
@@ -163,7 +176,7 @@ class BoardEmulator:
             data = self.port.read(max(0.0, min(0.01, next_report - now)))
             if data is None:
                 time.sleep(0.01)
-            elif data:
+            elif data and not self._silent:
                 for msg in self.decoder.feed(data):
                     self._on_message(msg)
             now = time.monotonic()
@@ -191,11 +204,12 @@ class BoardEmulator:
             self._seq = (self._seq + 1) & 0xFFFF
             frame = bp.encode(report)
             f = self._faults
-            if f.drop > 0:
-                f.drop -= 1
+            if f.drop > 0 or self._silent:
+                f.drop = max(0, f.drop - 1)
                 return
-            if f.corrupt > 0:
-                f.corrupt -= 1
+            if f.corrupt > 0 or (self._corrupt_fraction > 0
+                                 and self._rng.random() < self._corrupt_fraction):
+                f.corrupt = max(0, f.corrupt - 1)
                 b = bytearray(frame)
                 k = self._rng.randrange(0, len(b) - 1)
                 b[k] ^= 1 << self._rng.randrange(8)
