@@ -269,7 +269,10 @@ class ServoBus:
 
     def _write(self, i: int, addr: int, size: int, value: int, what: str) -> None:
         fn = {1: self.ph.write1ByteTxRx, 2: self.ph.write2ByteTxRx, 4: self.ph.write4ByteTxRx}
-        r = self._call(fn[size], self.port, self.ids[i], addr, value)
+        for _attempt in range(3):  # idempotent: a lost status packet is worth a retry
+            r = self._call(fn[size], self.port, self.ids[i], addr, value)
+            if r is not None and r[0] == COMM_SUCCESS:
+                break
         if r is None or r[0] != COMM_SUCCESS:
             raise ServoBusError(f"servo {self.ids[i]}: writing {what} = {value} failed: "
                                 f"{self._result_text(None if r is None else r[0])}")
