@@ -306,12 +306,8 @@ class HandDriver:
     def _restore_servos(self) -> None:
         """After a Dynamixel reconnect: if a servo lost its torque (power cycled), configure
         both again and hold their present positions (best effort; retried next reconnect)."""
-        from drake_hand.hardware.xm430 import ADDR_TORQUE_ENABLE
-
         try:
-            torque = [self.servos._call(self.servos.ph.read1ByteTxRx, self.servos.port, i,
-                                        ADDR_TORQUE_ENABLE) for i in self.servos.ids]
-            if all(r is not None and r[1] == 0 and r[0] == 1 for r in torque):
+            if all(t is True for t in self.servos.read_torque_enabled()):
                 return
             self.servos.configure(self.servo.current_limit_units, self.cfg.position_p_gain)
             state = self.servos.read_state()

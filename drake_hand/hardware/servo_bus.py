@@ -253,8 +253,12 @@ class ServoBus:
         """{id: model number or None if it did not answer}."""
         found = {}
         for dxl_id in self.ids:
-            r = self._call(self.ph.ping, self.port, dxl_id)
-            found[dxl_id] = r[0] if r is not None and r[1] == COMM_SUCCESS else None
+            found[dxl_id] = None
+            for _attempt in range(3):  # a lost reply (a loaded host) is worth a retry
+                r = self._call(self.ph.ping, self.port, dxl_id)
+                if r is not None and r[1] == COMM_SUCCESS:
+                    found[dxl_id] = r[0]
+                    break
         return found
 
     def check(self) -> dict[int, int | None]:
@@ -480,6 +484,15 @@ class ServoBus:
                 last = time.monotonic()
             else:
                 time.sleep(0.0005)
+
+    def read_torque_enabled(self) -> list[bool | None]:
+        """Torque Enable (address 64) of each servo, None if it did not answer."""
+        out = []
+        for dxl_id in self.ids:
+            r = self._call(self.ph.read1ByteTxRx, self.port, dxl_id, ADDR_TORQUE_ENABLE)
+            out.append(bool(r[0]) if r is not None and r[1] == COMM_SUCCESS and not r[2] & 0x7F
+                       else None)
+        return out
 
     def read_hardware_errors(self) -> list[int | None]:
         """Hardware Error Status (address 70) of each servo, None if it did not answer."""
