@@ -50,12 +50,16 @@ def assert_only_true_values(states):
 
 
 @pytest.mark.parametrize("kind,value", [("late", 0.03), ("late", 0.05), ("short", 1),
-                                        ("badcrc", 1), ("bitflip", 1), ("foreign", 1)])
+                                        ("badcrc", 1), ("bitflip", 1), ("foreign", 1),
+                                        ("silent", 1)])
 def test_faulty_replies_never_become_values(emu, bus, kind, value):
     good, _ = read_for(bus, 0.5, until=lambda st: st.ok.all())
     assert good[-1].ok.all()
     dropped0 = bus.replies_dropped.copy()
-    emu.set_fault(2, kind, value)
+    if kind == "silent":
+        emu.set_silent(2)
+    else:
+        emu.set_fault(2, kind, value)
     t0 = time.monotonic()
     states, stale = read_for(bus, 2.0, until=lambda st: not st.ok[1]
                              and time.monotonic() - t0 > 0.6)

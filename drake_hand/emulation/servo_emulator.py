@@ -389,9 +389,11 @@ class ServoEmulator:
                 f.pop(kind, None)
 
     def clear_faults(self) -> None:
-        """End every reply fault (and drop replies still waiting to be sent late)."""
+        """End every reply fault and every silence (and drop replies still waiting to be sent
+        late)."""
         with self._lock:
             self._faults.clear()
+            self._silent.clear()
             self._late_queue.clear()
 
     def close_port(self) -> None:
