@@ -13,6 +13,7 @@ Example (see `diagrams/default.yaml`)::
 """
 
 import dataclasses as dc
+import functools
 import math
 import typing
 from pathlib import Path
@@ -270,11 +271,8 @@ def _read_text(path: Path) -> str:
                             f"offset {e.start} is not UTF-8)") from None
 
 
-class _AnyTagLoader(__import__("yaml").SafeLoader):
-    """PyYAML loader that keeps Drake's variant tags (``!Cylinder``) as ``{"_tag": ...}``."""
-
-
 def _construct_tagged(loader, suffix, node):
+    """A Drake variant tag (``!Cylinder {...}``) as ``{"_tag": "Cylinder", ...}``."""
     import yaml
 
     if isinstance(node, yaml.MappingNode):
@@ -286,7 +284,16 @@ def _construct_tagged(loader, suffix, node):
     return {"_tag": suffix, **value}
 
 
-_AnyTagLoader.add_multi_constructor("!", _construct_tagged)
+@functools.cache
+def _any_tag_loader():
+    """A PyYAML SafeLoader that keeps Drake's variant tags (see `_construct_tagged`)."""
+    import yaml
+
+    class AnyTagLoader(yaml.SafeLoader):
+        pass
+
+    AnyTagLoader.add_multi_constructor("!", _construct_tagged)
+    return AnyTagLoader
 
 
 def _parse_mapping(source: str, text: str) -> dict:
@@ -297,7 +304,7 @@ def _parse_mapping(source: str, text: str) -> dict:
     if "\x00" in text:
         raise ScenarioError(f"{source}: not a YAML text file (contains NUL bytes)")
     try:
-        raw = yaml.load(text, Loader=_AnyTagLoader)
+        raw = yaml.load(text, Loader=_any_tag_loader())
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -329,14 +336,22 @@ def _check_types(raw, schema, prefix: str, source: str) -> None:
             continue
         name = f"{prefix}.{key}" if prefix else str(key)
         if key not in hints:
-            raise ScenarioError(f"{name}: unknown field of {schema.__name__} (known: "
-                                f"{', '.join(hints)})")
+            raise ScenarioError(f"{name} = {value!r}: not a field of {schema.__name__} "
+                                f"(fields: {', '.join(hints)})")
         _check_value(value, hints[key], name, source)
+
+
+def _show(value) -> str:
+    """A raw YAML value as the user wrote it (variant tags as ``!Tag {...}``)."""
+    if isinstance(value, dict) and "_tag" in value:
+        rest = {k: v for k, v in value.items() if k != "_tag"}
+        return f"!{value['_tag']} {rest}"
+    return repr(value)
 
 
 def _check_value(value, tp, name: str, source: str) -> None:
     def bad(why):
-        raise ScenarioError(f"{name} = {value!r}: {why}")
+        raise ScenarioError(f"{name} = {_show(value)}: {why}")
 
     origin = typing.get_origin(tp)
     if dc.is_dataclass(tp):
