@@ -429,8 +429,6 @@ class ServoBus:
                         corrupt += 1
                     break
             port.is_using = False
-            if bad or corrupt or len(got) < len(want):
-                self._drain(port)
         except Exception as e:  # pyserial / OSError: the device vanished
             self._lost(e)
             got = {}
@@ -471,19 +469,6 @@ class ServoBus:
             bad[i] = f"error byte 0x{err:02X} ({self.ph.getRxPacketError(err & 0x7F)})"
             return
         got[i] = (err, bytes(pkt[9:9 + length]))
-
-    def _drain(self, port, quiet: float = 0.005) -> None:
-        """After a failed read: discard what still arrives until the line is quiet for
-        ``quiet`` s (at most the read timeout), counting it in ``bytes_flushed``."""
-        t_end = time.monotonic() + self.timeout_ms / 1000.0
-        last = time.monotonic()
-        while time.monotonic() < t_end and time.monotonic() - last < quiet:
-            data = port.ser.read(4096)
-            if data:
-                self.bytes_flushed += len(data)
-                last = time.monotonic()
-            else:
-                time.sleep(0.0005)
 
     def read_torque_enabled(self) -> list[bool | None]:
         """Torque Enable (address 64) of each servo, None if it did not answer."""
