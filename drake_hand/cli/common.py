@@ -21,6 +21,25 @@ def load_scenario_or_exit(path: Path | None, overrides: str | None = None) -> Sc
         raise typer.Exit(code=2)
 
 
+def write_replay(meshcat, path: Path) -> None:
+    """Publishes the recording and writes Meshcat's self-contained HTML replay to `path`."""
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(meshcat.StaticHtml())
+    typer.echo(f"wrote replay {path} ({path.stat().st_size / 1e6:.1f} MB)")
+
+
+def write_json(path: Path | None, data: dict) -> None:
+    if path is None:
+        return
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=2, default=float))
+    typer.echo(f"wrote {path}")
+
+
 def fail(message: str, code: int = 2):
     """Print ``error: message`` (one line) and exit with ``code`` (2: bad input)."""
     typer.echo(f"error: {message}", err=True)
@@ -61,22 +80,3 @@ def check_writable(option: str, path: Path | None, directory: bool = False) -> N
     if not os.access(folder, os.W_OK | os.X_OK) or (p.exists() and not directory
                                                      and not os.access(p, os.W_OK)):
         fail(f"{option} = {str(p)!r}: not writable")
-
-
-def write_replay(meshcat, path: Path) -> None:
-    """Publishes the recording and writes Meshcat's self-contained HTML replay to `path`."""
-    meshcat.StopRecording()
-    meshcat.PublishRecording()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(meshcat.StaticHtml())
-    typer.echo(f"wrote replay {path} ({path.stat().st_size / 1e6:.1f} MB)")
-
-
-def write_json(path: Path | None, data: dict) -> None:
-    if path is None:
-        return
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data, indent=2, default=float))
-    typer.echo(f"wrote {path}")
