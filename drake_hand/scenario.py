@@ -320,6 +320,10 @@ def _parse_mapping(source: str, text: str) -> dict:
 
 
 def _type_name(tp) -> str:
+    if tp is type(None):
+        return "null"
+    if typing.get_origin(tp) is not None:
+        return str(tp).replace("typing.", "")
     return getattr(tp, "__name__", str(tp))
 
 
@@ -357,7 +361,18 @@ def _check_value(value, tp, name: str, source: str) -> None:
     if dc.is_dataclass(tp):
         _check_types(value, tp, name, source)
     elif origin is typing.Union:
-        options = {t.__name__: t for t in typing.get_args(tp)}
+        args = [t for t in typing.get_args(tp) if t is not type(None)]
+        if value is None and len(args) < len(typing.get_args(tp)):
+            return  # Optional / a union with None
+        if not all(dc.is_dataclass(t) for t in args):  # e.g. Union[list[float], float, None]
+            for t in args:
+                try:
+                    _check_value(value, t, name, source)
+                    return
+                except ScenarioError:
+                    pass
+            bad("must be " + " or ".join(_type_name(t) for t in typing.get_args(tp)))
+        options = {t.__name__: t for t in args}
         if not isinstance(value, dict):
             bad(f"must be one of !{', !'.join(options)} with its fields")
         tag = value.get("_tag")
