@@ -8,7 +8,13 @@ from typing import Optional
 
 import typer
 
-from drake_hand.cli.common import load_scenario_or_exit, write_json, write_replay
+from drake_hand.cli.common import (
+    check_number,
+    check_writable,
+    load_scenario_or_exit,
+    write_json,
+    write_replay,
+)
 
 
 class Sensing(str, Enum):
@@ -84,6 +90,10 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         duration: Optional[float] = typer.Option(None, help="Stop after this much (simulated) time."),
     ):
         """Run the paper's task once: approach, then MPPI moves the object to the goal."""
+        check_number("--seed", seed, minimum=0)
+        check_number("--duration", duration, positive=True)
+        check_writable("--json", json_out)
+        check_writable("--html", html)
         s = load_scenario_or_exit(scenario)
         if sensing is not None:
             s.estimator.sensing = sensing.value
@@ -123,6 +133,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         run again. Progress is a live bar on a terminal, a line every 5 s in a log."""
         from drake_hand.experiments.runner import make_jobs
 
+        check_number("--trials", trials, minimum=1)
+        check_writable("--out", out, directory=True)
         s = load_scenario_or_exit(scenario)
         modes, seed_set = _check_run_options(sensing, seeds, trials, workers, duration)
         out.mkdir(parents=True, exist_ok=True)
