@@ -1,7 +1,13 @@
-# The controller's previous default: MPPI horizon steps of 0.08 s, so the 10-step horizon looks
-# 0.8 s ahead (the default is 0.04 s, 0.4 s), and the paper's selection rule without the stall
-# rule. Compare (README, "Choosing the lookahead and the stall rule"):
+# The controller's default before the 0.4 s lookahead: MPPI horizon steps of 0.08 s (two 0.04 s
+# rollout steps of the free-body, SAP rollout model), so the 10-step horizon looks 0.8 s ahead,
+# with configuration costs from the cheapest sample, no stall rule and no latency. Compare
+# (README, "Choosing the lookahead and the stall rule"):
 #   drake-hand experiment --scenario diagrams/long_lookahead.yaml --sensing proximity
 controller:
   horizon_step: 0.08
+  rollout_time_step: 0.04
+  rollout_object_base: free
+  rollout_contact_approximation: sap
+  selection: min_sample
+  latency: instant
   stall_decisions: 0

@@ -189,18 +189,19 @@ class ControllerConfig:
     random_walk_noise: bool = True
     # Also sample, per configuration, the 8 full-speed motor ramps (squeeze, release, roll).
     ramp_samples: bool = True
-    rollout_time_step: float = 0.04
-    # The rollout plant's object: "free" (as the station: a free body on feet, table contact)
-    # or "planar" (a PlanarJoint with viscous damping standing in for table friction).
-    rollout_object_base: str = "free"
+    # The rollout model (docs/controller.md): its plant time step (s), the object's base
+    # ("free": as the station, a free body on feet with table contact; "planar": a PlanarJoint
+    # with viscous damping `rollout_planar_damping` (N s/m, N s/m, N m s) standing in for table
+    # friction) and its contact approximation (the station keeps plant.*).
+    rollout_time_step: float = 0.1
+    rollout_object_base: str = "planar"
     rollout_planar_damping: list[float] = dc.field(default_factory=lambda: [40.0, 40.0, 0.05])
+    rollout_contact_approximation: str = "lagged"
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
-    # rollout_time_step; horizon * horizon_step is the lookahead (0.4 s). The paper's 5 Hz
-    # period as the step (a 2 s lookahead) does not fit 297 x 10 rollouts on 2 cores; the
-    # controller executes the plan's first 1 / (rate_hz * horizon_step) steps each period.
-    # 0.08 (0.8 s) was the default before: same success (8/10 proximity trials), twice the
-    # decision time (README, "Choosing the lookahead and the stall rule").
-    horizon_step: float = 0.04
+    # rollout_time_step; horizon * horizon_step is the lookahead (1.0 s). The controller
+    # executes the plan's first 1 / (rate_hz * horizon_step) steps each period; with
+    # horizon_step = 1 / rate_hz it is the paper's "execute the first action" (2 s lookahead).
+    horizon_step: float = 0.1
     # Nominal motor sequences are kept within slack_margin (rad of the motor) below the angle at
     # which the tendon is taut at the measured joints: a released finger is held by friction
     # on the object, not by its spring, and slack must be wound back before it pushes again.
@@ -213,7 +214,18 @@ class ControllerConfig:
     # stalled configuration forever under the 25 % rule. 0 turns the rule off (the paper).
     stall_decisions: int = 3
     stall_shortfall: float = 0.001
-    workers: int = 2
+    # How the rollouts use the cores: `rollout_processes` persistent processes (the controller's
+    # own plus helpers, each owning its rollout plant and contexts; one synchronisation per
+    # batch), each running BatchEval on `workers` threads (OpenMP). See docs/controller.md.
+    rollout_processes: int = 2
+    workers: int = 1
+    # Configuration costs: "averages" (the paper: roll out each configuration's cost-weighted
+    # average sequence, one extra batch of 9) or "min_sample" (the cheapest sample's cost).
+    selection: str = "averages"
+    # When a decision's command takes effect in simulation: "next_period" (as on the hand: the
+    # command computed from the measurements at t is applied from t + 1 / rate_hz) or
+    # "instant" (at t, as if a decision took no time).
+    latency: str = "next_period"
     seed: int = 2
 
 
@@ -250,6 +262,23 @@ def default_scenario_path() -> Path:
     from importlib.resources import files
 
     return Path(str(files("drake_hand.scenarios") / "default.yaml"))
+
+
+def scenario_file(name: str) -> Path:
+    """A shipped scenario file by name (`diagrams/NAME`, in a checkout or the wheel)."""
+    checkout = Path(__file__).resolve().parent.parent / "diagrams" / name
+    if checkout.is_file():
+        return checkout
+    from importlib.resources import files
+
+    return Path(str(files("drake_hand.scenarios") / name))
+
+
+def with_overrides(scenario: Scenario, filename: str | Path) -> Scenario:
+    """`scenario` with the fields of the YAML file `filename` on top (a new object)."""
+    out = yaml_load_typed(schema=Scenario, filename=str(filename), defaults=scenario)
+    validate(out)
+    return out
 
 
 def load_scenario(filename: str | Path | None = None, data: str | None = None) -> Scenario:
@@ -368,6 +397,19 @@ def validate(s: Scenario) -> None:
     if c.stall_decisions < 0:
         raise ScenarioError(f"controller.stall_decisions must be >= 0, got {c.stall_decisions}")
     _positive("controller.stall_shortfall", c.stall_shortfall)
+    _one_of("controller.rollout_contact_approximation", c.rollout_contact_approximation,
+            ("sap", "similar", "lagged"))
+    _length("controller.rollout_planar_damping", c.rollout_planar_damping, 3)
+    _one_of("controller.selection", c.selection, ("averages", "min_sample"))
+    _one_of("controller.latency", c.latency, ("next_period", "instant"))
+    if c.rollout_processes < 1:
+        raise ScenarioError(
+            f"controller.rollout_processes must be >= 1, got {c.rollout_processes}")
+    steps = c.horizon_step / c.rollout_time_step
+    if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+        raise ScenarioError(
+            f"controller.horizon_step must be a multiple of controller.rollout_time_step, got "
+            f"{c.horizon_step} and {c.rollout_time_step}")
     if c.workers < 1:
         raise ScenarioError(f"controller.workers must be >= 1, got {c.workers}")
     if not 0 <= c.switch_threshold < 1:

@@ -21,11 +21,20 @@ one abstract-state `ControllerState`. The only thing on `self` is the rollout en
 (RolloutEngine: the rollout Diagram and its per-configuration contexts) and immutable
 configuration.
 
-The MPPI horizon step is controller.horizon_step (0.04 s by default), shorter than the control
+The MPPI horizon step is controller.horizon_step (0.1 s by default), shorter than the control
 period (0.2 s): over one period the motor command follows the chosen plan's first
 period/horizon_step steps (a zero-order hold on each), and the warm start shifts every
 configuration's sequence by that many steps (with horizon_step = period this is the paper's
 "execute the first action, shift by one").
+
+Latency (controller.latency): with "next_period" (the default) the plan an MPPI decision at t
+computes from the measurements at t is held in the state as pending and takes effect at the
+next decision, t + period, as on the hand, where a decision takes up to one period of wall time
+and its command can only be sent after it; during [t, t + period) the previous decision's plan
+runs. Samples are rate-limited from the end of the plan that will precede them. With "instant"
+the plan takes effect at t (a decision taking no time; the paper's simulation). The approach
+and close phases (scripted, a few ms) are never delayed. `predicted_object_displacement` and the
+stall rule refer to the plan executing over the coming period.
 """
 
 from __future__ import annotations
@@ -78,11 +87,16 @@ class ControllerState:
     config_costs: tuple = (np.nan,) * NUM_CONFIGS
     decision_ms: float = 0.0
     goal_distance: float = np.nan  # m, estimated, at the last update
+    # latency "next_period": the last decision's plan, brakes and predicted displacement,
+    # waiting to take effect at the next decision (None: nothing pending)
+    pending_plan: np.ndarray | None = None
+    pending_brakes: np.ndarray | None = None
+    pending_dxy: np.ndarray | None = None
 
 
 class HybridMPPIController(LeafSystem):
     """See the module docstring. `HybridMPPIController(scenario)` builds its own rollout pool
-    (scenario.controller.workers threads); pass `rollouts=` to share one, `workers=` to override,
+    (controller.rollout_processes processes of controller.workers threads); pass `rollouts=` to share one, `workers=` to override,
     `skip_approach=True` to start in the MPPI phase (tests, mid-task starts)."""
 
     def __init__(self, scenario: Scenario, rollouts: RolloutEngine | None = None,
@@ -95,6 +109,7 @@ class HybridMPPIController(LeafSystem):
         c = scenario.controller
         self._period = 1.0 / c.rate_hz
         self._rollouts = rollouts or RolloutEngine(scenario, workers=workers)
+        self._delayed = c.latency == "next_period"
         self._params = MPPIParams.from_scenario(scenario)
         self._mppi = HybridMPPI(self._params, scenario.object.goal_xy)
         self._step = c.horizon_step  # s, one horizon step
@@ -228,18 +243,28 @@ class HybridMPPIController(LeafSystem):
         x0 = self._rollouts.start_state(q, m, obj)
         rng = np.random.default_rng([self._seed, s.rng_counter])
         s.rng_counter += 1
-        start = np.clip(s.plan[-1] if s.plan.shape[0] > 0 else m, lo, hi)
+        # The command the new plan follows on: the end of the plan that runs before it.
+        before = s.pending_plan if (self._delayed and s.pending_plan is not None) else s.plan
+        start = np.clip(before[-1] if before.shape[0] > 0 else m, lo, hi)
         set_aside = self._update_stall(s, obj[:2])
         res = self._mppi.plan(s.nominals, s.config, lambda i, a: self._rollouts.run(x0, i, a), rng,
                               start=start, set_aside=set_aside)
         n = self._steps_per_period
         s.config = res.config
-        s.plan = res.sequence[:n].copy()
-        s.t_plan = t
-        s.brakes = BRAKE_CONFIGS[res.config].copy()
+        plan = res.sequence[:n].copy()
+        brakes = BRAKE_CONFIGS[res.config].copy()
         s.nominals = self._mppi_shift(res.nominals)
         pred = res.predicted_xy[res.config, min(n, len(res.sequence)) - 1]
-        s.predicted_dxy = (pred - obj[:2]) if np.all(np.isfinite(pred)) else np.zeros(2)
+        dxy = (pred - obj[:2]) if np.all(np.isfinite(pred)) else np.zeros(2)
+        s.t_plan = t
+        if not self._delayed:
+            s.plan, s.brakes, s.predicted_dxy = plan, brakes, dxy
+        else:
+            if s.pending_plan is not None:
+                s.plan, s.brakes, s.predicted_dxy = s.pending_plan, s.pending_brakes, s.pending_dxy
+            else:  # the first decision: hold the last command until this plan takes effect
+                s.plan, s.predicted_dxy = s.plan[-1:].copy(), np.zeros(2)
+            s.pending_plan, s.pending_brakes, s.pending_dxy = plan, brakes, dxy
         s.config_costs = tuple(float(c) for c in res.config_costs)
         s.decision_ms = (time.perf_counter() - t0) * 1e3
 

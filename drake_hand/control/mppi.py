@@ -8,9 +8,12 @@ configuration over the whole horizon. Per configuration k there is a nominal mot
 and rolled out; the cost-weighted average per configuration, with weights
 exp(-(J - min J) / lambda) taken over that configuration's samples, becomes its new nominal.
 
-Configuration cost: the minimum sample cost of the configuration (what the cost of its
-averaged sequence approaches for small lambda). Only the chosen configuration's averaged
-sequence is rolled out once more, for the object path it predicts (`PlanResult.predicted_xy`).
+Configuration cost (`MPPIParams.selection`): "averages" (the paper's rule, the default) rolls
+out each configuration's averaged sequence (one more batch of 9 rollouts: samples + 9 per
+decision) and takes its cost; "min_sample" takes the minimum sample cost of the configuration
+(what the cost of its averaged sequence approaches for small lambda) and rolls out only the
+chosen configuration's averaged sequence (samples + 1). Either way the rolled-out averages give
+the object path each predicts (`PlanResult.predicted_xy`).
 
 Selection: first decision, the cheapest configuration; afterwards switch only when another
 configuration is at least `switch_threshold` (phi = 25%) cheaper than the current one, i.e.
@@ -47,6 +50,7 @@ class MPPIParams:
     max_step: float  # rad per horizon step: the servos' profile velocity (inf: unlimited)
     lo: float  # rad, motor position limits
     hi: float
+    selection: str  # configuration costs: "averages" (paper) or "min_sample"
 
     num_configs = NUM_CONFIGS
 
@@ -61,11 +65,17 @@ class MPPIParams:
                           ramp_samples=c.ramp_samples,
                           max_step=(scenario.servo.profile_velocity * c.horizon_step
                                     if scenario.servo.profile_velocity > 0 else np.inf),
-                          lo=lo, hi=hi)
+                          lo=lo, hi=hi, selection=c.selection)
 
     @property
     def per_config(self) -> int:
         return max(1, self.samples // self.num_configs)
+
+    @property
+    def rollouts_per_decision(self) -> int:
+        """Rollouts of one `HybridMPPI.plan`: the samples, then 9 averages or the chosen one."""
+        return self.per_config * self.num_configs + (
+            self.num_configs if self.selection == "averages" else 1)
 
 
 def trajectory_cost(not_in_contact, final_xy, goal_xy, c1: float, c2: float) -> np.ndarray:
@@ -226,7 +236,16 @@ class HybridMPPI:
         avg, jmin, _ = weighted_average(acts, costs, idx, p.num_configs, p.lambda_)
         avg = np.clip(avg, p.lo, p.hi)
         pred = np.full((p.num_configs, p.horizon, 2), np.nan)
-        k = select_configuration(jmin, current, p.switch_threshold, set_aside)
-        _, axy = rollout(np.array([k]), avg[k:k + 1])
-        pred[k] = axy[0]
-        return PlanResult(k, avg[k].copy(), avg, jmin, costs, pred)
+        if p.selection == "averages":
+            ks = np.flatnonzero(np.all(np.isfinite(avg.reshape(p.num_configs, -1)), axis=1))
+            amiss, axy = rollout(ks, avg[ks])
+            config_costs = np.full(p.num_configs, np.inf)
+            config_costs[ks] = trajectory_cost(amiss, axy[:, -1], self.goal, p.c1, p.c2)
+            pred[ks] = axy
+            k = select_configuration(config_costs, current, p.switch_threshold, set_aside)
+        else:
+            config_costs = jmin
+            k = select_configuration(jmin, current, p.switch_threshold, set_aside)
+            _, axy = rollout(np.array([k]), avg[k:k + 1])
+            pred[k] = axy[0]
+        return PlanResult(k, avg[k].copy(), avg, config_costs, costs, pred)

@@ -7,14 +7,24 @@ configuration over the whole horizon (the braked joints are Locked in that confi
 context), and applies one motor command per horizon step (`substeps` plant steps each).
 
 Rollouts run in C++ through `BatchEvalUniquePeriodicDiscreteUpdate`, one call per
-(configuration, horizon step) over all of that configuration's samples, on
-`controller.workers` threads (the GIL is released). Measured here: about 120 us per plant step
-on one core and 67 us on two, identical results to stepping one context. Fingertip contact is
-read from the batch states with vectorized planar kinematics (pad centres vs the object's
-outline), so no contact results or geometry queries are evaluated per rollout.
+(configuration, horizon step) over that configuration's samples, on `controller.workers`
+threads (the GIL is released). With `controller.rollout_processes` = P > 1 the engine also
+starts P - 1 persistent helper processes, each building its own rollout Diagram and contexts
+from the scenario: every batch is split sample by sample into P parts, one computed here and
+the others in the helpers, with one exchange of arrays per batch (no per-call barriers; the
+drake wheel's OpenMP threads spin-wait at theirs, docs/controller.md). Results are identical to
+one process. Fingertip contact is read from the batch states with vectorized planar kinematics
+(pad centres vs the object's outline), so no contact results or geometry queries are evaluated
+per rollout.
 """
 
 from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import weakref
+from multiprocessing.connection import Connection
 
 import numpy as np
 from pydrake.common import Parallelism
@@ -44,8 +54,10 @@ class RolloutEngine:
     """Runs batches of rollouts of the rollout Diagram (see the module docstring)."""
 
     def __init__(self, scenario: Scenario, workers: int | None = None,
-                 contact_tolerance: float = 0.001):
+                 contact_tolerance: float = 0.001, processes: int | None = None):
         c = scenario.controller
+        self.processes = int(c.rollout_processes if processes is None else processes)
+        self._helpers = _start_helpers(scenario, self.processes - 1, workers)
         self.scenario = scenario
         self.time_step = float(c.rollout_time_step)
         self.substeps = max(1, int(round(c.horizon_step / self.time_step)))
@@ -56,7 +68,8 @@ class RolloutEngine:
         builder = DiagramBuilder()
         plant, _, h = add_hand_plant(builder, scenario, time_step=self.time_step,
                                      object_base=self.object_base,
-                                     planar_damping=c.rollout_planar_damping)
+                                     planar_damping=c.rollout_planar_damping,
+                                     contact_approximation=c.rollout_contact_approximation)
         self._port = builder.ExportInput(plant.get_desired_state_input_port(h.hand), "desired")
         self.diagram = builder.Build()
         self.plant, self.handles = plant, h
@@ -114,7 +127,37 @@ class RolloutEngine:
 
     # ------------------------------------------------------------------ rollouts
     def run(self, x0, config_idx, actions):
-        """config_idx (n,), actions (n, T, 2) -> (not_in_contact (n, T), object_xy (n, T, 2))."""
+        """config_idx (n,), actions (n, T, 2) -> (not_in_contact (n, T), object_xy (n, T, 2)).
+
+        With helper processes, sample i goes to part i % P (part 0 is computed here)."""
+        config_idx = np.asarray(config_idx, int)
+        actions = np.asarray(actions, float)
+        helpers = self._helpers.connections() if self._helpers is not None else []
+        if not helpers or len(config_idx) < 2:
+            return self.run_local(x0, config_idx, actions)
+        parts = len(helpers) + 1
+        x0 = np.asarray(x0, float)
+        for p, conn in enumerate(helpers, start=1):
+            conn.send((x0, config_idx[p::parts], actions[p::parts]))
+        miss = np.zeros(actions.shape[:2])
+        xy = np.zeros(actions.shape[:2] + (2,))
+        miss[0::parts], xy[0::parts] = self.run_local(x0, config_idx[0::parts],
+                                                      actions[0::parts])
+        for p, conn in enumerate(helpers, start=1):
+            result = conn.recv()
+            if isinstance(result, BaseException):
+                raise RuntimeError(f"rollout helper process failed: {result!r}")
+            miss[p::parts], xy[p::parts] = result
+        return miss, xy
+
+    def close(self) -> None:
+        """Stops the helper processes (also done when the engine is garbage collected)."""
+        if self._helpers is not None:
+            self._helpers.close()
+            self._helpers = None
+
+    def run_local(self, x0, config_idx, actions):
+        """`run` in this process only."""
         config_idx = np.asarray(config_idx, int)
         actions = np.clip(np.asarray(actions, float), self.lo, self.hi)
         n, T = actions.shape[:2]
@@ -134,3 +177,83 @@ class RolloutEngine:
                 miss[ix, t] = self.tips_not_in_contact(X)
                 xy[ix, t] = self.object_pose_from_states(X)[0]
         return miss, xy
+
+
+class _Helpers:
+    """The helper processes of one RolloutEngine and their connections. Each is a fresh
+    interpreter (`python -m drake_hand.control.rollout_helper FD`, not a fork: no forked Drake
+    threads, and no re-import of the caller's __main__) talking over a socket pair; started at
+    construction (they build their Diagrams meanwhile) and waited for at the first batch."""
+
+    def __init__(self, scenario: Scenario, count: int, workers: int | None):
+        self._conns, self._procs, self._ready = [], [], False
+        for _ in range(count):
+            here, there = socket.socketpair()
+            proc = subprocess.Popen(
+                [sys.executable, "-m", "drake_hand.control.rollout_helper", str(there.fileno())],
+                pass_fds=(there.fileno(),))
+            there.close()
+            conn = Connection(here.detach())
+            conn.send((scenario, workers))
+            self._conns.append(conn)
+            self._procs.append(proc)
+        self._finalizer = weakref.finalize(self, _stop, self._conns, self._procs)
+
+    def connections(self) -> list:
+        if not self._ready:
+            for conn in self._conns:
+                try:
+                    msg = conn.recv()
+                except EOFError:
+                    msg = EOFError("the helper process exited")
+                if isinstance(msg, BaseException):
+                    raise RuntimeError(f"rollout helper process failed to start: {msg!r}")
+            self._ready = True
+        return self._conns
+
+    def close(self) -> None:
+        self._finalizer()
+
+
+def _start_helpers(scenario, count: int, workers) -> _Helpers | None:
+    return _Helpers(scenario, count, workers) if count > 0 else None
+
+
+def _stop(conns, procs) -> None:
+    for conn in conns:
+        try:
+            conn.send(None)
+        except (OSError, ValueError):
+            pass
+    for proc in procs:
+        try:
+            proc.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    for conn in conns:
+        conn.close()
+
+
+def serve_helper(conn) -> None:
+    """A helper process's loop: receives (scenario, workers), builds a single-process engine,
+    answers (x0, idx, actions) batches with (miss, xy) until it receives None or the
+    connection closes."""
+    try:
+        scenario, workers = conn.recv()
+        engine = RolloutEngine(scenario, workers=workers, processes=1)
+    except BaseException as e:  # report, do not hang the controller
+        conn.send(e)
+        return
+    conn.send("ready")
+    while True:
+        try:
+            msg = conn.recv()
+        except EOFError:
+            return
+        if msg is None:
+            return
+        try:
+            conn.send(engine.run_local(*msg))
+        except Exception as e:
+            conn.send(e)

@@ -2,6 +2,10 @@
 data (`bench_pf`) and one hybrid-MPPI decision from a mid-task grasp with the rollouts'
 fidelity against the station (`bench_mppi`). Each returns the dict that the CLI writes as JSON.
 
+`bench_mppi` times the scenario's design and today's (`diagrams/previous_controller.yaml`
+applied on top, the baseline) in the same invocation, decision by decision, so that their
+ratio means something on a shared machine; see its docstring.
+
 `bench_pf`'s measurements are generated with the same ray caster and VL6180X model as the
 station's ToF system (`GraspData`), at the preset grasp with the object at its initial pose; the
 hand makes a small periodic motion so that the motion model really simulates.
@@ -9,11 +13,14 @@ hand makes a small periodic motion so that the motion model really simulates.
 
 from __future__ import annotations
 
+import copy
+import os
 import time
 
 import numpy as np
 
 from drake_hand.control.controller import HybridMPPIController
+from drake_hand.control.mppi import MPPIParams
 from drake_hand.control.rollout import BRAKE_CONFIGS, RolloutEngine
 from drake_hand.estimation.particle_filter import ParticleFilterEstimator
 from drake_hand.experiments.machine import machine_info
@@ -21,6 +28,7 @@ from drake_hand.experiments.wiring import held_station, mid_task_state
 from drake_hand.hand.grasp import preset_grasp
 from drake_hand.hand.plant import make_hand_plant, object_pose
 from drake_hand.sensing.beams import BeamGeometry, cast_beams
+from drake_hand.scenario import scenario_file, with_overrides
 from drake_hand.sensing.vl6180x import readings_from_distances
 
 
@@ -106,66 +114,217 @@ def bench_pf(scenario, particles: int = 1000, steps: int = 300, echo=print) -> d
     return out
 
 
-def rollout_fidelity(scenario, rollouts, start, actions_and_configs, period=None):
-    """Predicted vs station object displacement over one control period for the same start
-    state and action; returns a list of dicts (mm)."""
-    period = period or 1.0 / scenario.controller.rate_hz
+# ----------------------------------------------------------------------------- bench mppi
+# Held actions for the fidelity check: (configuration, motor offsets in rad from the start's
+# motors), the pushes, squeezes, releases and rolls that MPPI samples.
+FIDELITY_ACTIONS = ((0, (0.1, -0.05)), (0, (0.15, 0.0)), (4, (0.1, 0.0)), (4, (0.0, 0.1)),
+                    (8, (-0.05, 0.1)), (2, (0.1, 0.1)), (6, (0.05, -0.1)), (1, (-0.1, -0.1)))
+START_XS = (-0.03, 0.0, 0.03)  # m, object x of the mid-task start grasps (y = 45 mm)
+# The wedged object (docs/hand_design.md, "Servo current and the estimator's motion model"): at
+# 0.15 A the left pad pushes the cylinder down toward the palm, where palm and table friction
+# hold it; reconstructed as this grasp and push (the original state was not kept).
+WEDGED = {"current_limit": 0.15, "xy": (0.014, 0.041), "squeeze": 0.004,
+          "action": (0, (0.3, 0.0))}
+
+
+def baseline_scenario(scenario):
+    """Today's design: `diagrams/previous_controller.yaml` on top of `scenario`."""
+    return with_overrides(scenario, scenario_file("previous_controller.yaml"))
+
+
+def rollout_fidelity(scenario, engine, start, actions, station_cache=None, period=None):
+    """Predicted vs station object displacement for held actions from `start`
+    (q6, motors, object x y theta): over one control period and over the whole lookahead.
+    Returns one dict per (configuration, motor offset) in `actions`, lengths in mm.
+    `station_cache` (a dict) reuses station runs across rollout models of the same scenario."""
+    c = scenario.controller
+    period = period or 1.0 / c.rate_hz
+    lookahead = c.horizon * c.horizon_step
+    n_period = max(1, int(round(period / c.horizon_step)))
     q, m, obj = start
-    n = max(1, int(round(period / scenario.controller.horizon_step)))
     out = []
-    for k, dm in actions_and_configs:
-        x0 = rollouts.start_state(q, m, obj)
-        acts = np.tile(m + np.asarray(dm), (n, 1))[None]
-        _, xy = rollouts.run(x0, np.array([k]), acts)
-        pred = (xy[0, -1] - obj[:2]) * 1e3
-        st = _station_step(scenario, start, m + np.asarray(dm), BRAKE_CONFIGS[k], period)
-        true = (st[:2] - obj[:2]) * 1e3
-        out.append({"config": int(k), "dmotor": list(map(float, dm)),
-                    "station_dxy_mm": true.tolist(), "rollout_dxy_mm": pred.tolist(),
-                    "error_mm": float(np.linalg.norm(pred - true))})
+    for k, dm in actions:
+        target = np.asarray(m) + np.asarray(dm, float)
+        x0 = engine.start_state(q, m, obj)
+        _, xy = engine.run_local(x0, np.array([k]), np.tile(target, (c.horizon, 1))[None])
+        pred_p, pred_l = (xy[0, n_period - 1] - obj[:2]) * 1e3, (xy[0, -1] - obj[:2]) * 1e3
+        key = (tuple(np.round(np.concatenate([q, m, obj]), 12)), int(k), tuple(dm))
+        cache = station_cache if station_cache is not None else {}
+        if (key, period) not in cache or (key, lookahead) not in cache:
+            for d, xy_d in _station_path(scenario, start, target, BRAKE_CONFIGS[k],
+                                         sorted({period, lookahead})).items():
+                cache[(key, d)] = xy_d
+        true_p = (cache[(key, period)] - obj[:2]) * 1e3
+        true_l = (cache[(key, lookahead)] - obj[:2]) * 1e3
+        out.append({"config": int(k), "dmotor": [float(v) for v in dm],
+                    "station_period_dxy_mm": true_p.tolist(),
+                    "rollout_period_dxy_mm": pred_p.tolist(),
+                    "period_error_mm": float(np.linalg.norm(pred_p - true_p)),
+                    "station_lookahead_dxy_mm": true_l.tolist(),
+                    "rollout_lookahead_dxy_mm": pred_l.tolist(),
+                    "lookahead_error_mm": float(np.linalg.norm(pred_l - true_l))})
     return out
 
 
-def _station_step(scenario, start, motor, brakes, duration):
-    sim, st = held_station(scenario, start, motor, brakes, duration)
-    return np.array(st.GetOutputPort("sim.object_pose").Eval(sim.station_context()))
+def _station_path(scenario, start, motor, brakes, times):
+    """The station's object (x, y) at each of `times` (s) under held commands from `start`."""
+    sim, st = held_station(scenario, start, motor, brakes, 0.0)
+    port = st.GetOutputPort("sim.object_pose")
+    out = {}
+    for t in times:
+        sim.advance_to(t)
+        out[t] = np.array(port.Eval(sim.station_context()))[:2]
+    return out
 
 
-def bench_mppi(scenario, repeats: int = 5, workers: int | None = None) -> dict:
-    start = mid_task_state(scenario)
-    pool = RolloutEngine(scenario, workers=workers)
-    fid = rollout_fidelity(scenario, pool, start,
-                           [(4, (0.1, 0.0)), (4, (0.0, 0.1)), (0, (0.1, -0.05)),
-                            (8, (-0.05, 0.1))])
-    ctrl = HybridMPPIController(scenario, rollouts=pool, skip_approach=True)
-    ctx = ctrl.CreateDefaultContext()
-    ctrl.GetInputPort("joint_position_measured").FixValue(ctx, start[0])
-    ctrl.GetInputPort("motor_position_measured").FixValue(ctx, start[1])
-    ctrl.GetInputPort("object_pose_estimated").FixValue(ctx, start[2])
-    state = ctx.get_mutable_state()
-    ms = []
-    for _ in range(repeats + 1):
+def _wedged_case(scenario):
+    s = copy.deepcopy(scenario)
+    s.servo.current_limit = WEDGED["current_limit"]
+    return s, mid_task_state(s, xy=WEDGED["xy"], squeeze=WEDGED["squeeze"])
+
+
+def _fidelity_summary(cases, prefix=""):
+    per = [f["period_error_mm"] for c in cases if not c["wedged"] for f in c["actions"]]
+    look = [f["lookahead_error_mm"] for c in cases if not c["wedged"] for f in c["actions"]]
+    wedged = [f for c in cases if c["wedged"] for f in c["actions"]]
+    out = {f"{prefix}fidelity_period_mm_median": float(np.median(per)),
+           f"{prefix}fidelity_period_mm_max": float(np.max(per)),
+           f"{prefix}fidelity_lookahead_mm_median": float(np.median(look)),
+           f"{prefix}fidelity_lookahead_mm_max": float(np.max(look))}
+    if wedged:
+        w = wedged[0]
+        out[f"{prefix}wedged_station_period_mm"] = float(np.linalg.norm(w["station_period_dxy_mm"]))
+        out[f"{prefix}wedged_rollout_period_mm"] = float(np.linalg.norm(w["rollout_period_dxy_mm"]))
+        out[f"{prefix}wedged_period_error_mm"] = w["period_error_mm"]
+        out[f"{prefix}wedged_lookahead_error_mm"] = w["lookahead_error_mm"]
+    return out
+
+
+def _design_info(scenario, engine) -> dict:
+    c = scenario.controller
+    return {"lookahead_s": c.horizon * c.horizon_step, "horizon": c.horizon,
+            "horizon_step_s": c.horizon_step, "rollout_time_step_s": c.rollout_time_step,
+            "plant_steps_per_rollout": engine.substeps * c.horizon,
+            "rollout_object_base": c.rollout_object_base,
+            "rollout_contact_approximation": c.rollout_contact_approximation,
+            "rollout_processes": engine.processes, "workers": engine.workers,
+            "selection": c.selection,
+            "rollouts_per_decision": MPPIParams.from_scenario(scenario).rollouts_per_decision}
+
+
+class _Timer:
+    """One design's controller and a context per start state, for interleaved decisions."""
+
+    def __init__(self, scenario, starts):
+        self.scenario = scenario
+        self.engine = RolloutEngine(scenario)
+        self.ctrl = HybridMPPIController(scenario, rollouts=self.engine, skip_approach=True)
+        self.contexts = []
+        for q, m, obj in starts:
+            ctx = self.ctrl.CreateDefaultContext()
+            self.ctrl.GetInputPort("joint_position_measured").FixValue(ctx, q)
+            self.ctrl.GetInputPort("motor_position_measured").FixValue(ctx, m)
+            self.ctrl.GetInputPort("object_pose_estimated").FixValue(ctx, obj)
+            self.contexts.append(ctx)
+        self.ms = []
+
+    def decide(self, i: int, record: bool = True) -> float:
+        ctx = self.contexts[i]
         t0 = time.perf_counter()
-        ctrl._update(ctx, state)  # one decision (the periodic unrestricted update)
-        ms.append((time.perf_counter() - t0) * 1e3)
-    ms = ms[1:]  # the first call warms up the workers
-    diag = ctrl.GetOutputPort("diagnostics").Eval(ctx)
-    return {
-        "decision_ms_median": float(np.median(ms)),
-        "decision_ms_p95": float(np.percentile(ms, 95)),
-        "decision_ms_all": ms,
-        "controller_reported_ms_last": float(diag.decision_ms),
-        "samples": scenario.controller.samples,
-        "horizon": scenario.controller.horizon,
-        "horizon_step_s": scenario.controller.horizon_step,
-        "rollout_time_step_s": pool.time_step,
-        "plant_steps_per_rollout": pool.substeps * scenario.controller.horizon,
-        "rollouts_per_decision": scenario.controller.samples // 9 * 9 + 1,  # + the chosen average
-        "workers": pool.workers,
-        "start_state": {"q": start[0].tolist(), "motors": start[1].tolist(),
-                        "object": start[2].tolist()},
-        "rollout_vs_station": fid,
-        "rollout_displacement_error_mm_median": float(np.median([f["error_mm"] for f in fid])),
-        "rollout_displacement_error_mm_max": float(np.max([f["error_mm"] for f in fid])),
-        "machine": machine_info(),
-    }
+        self.ctrl._update(ctx, ctx.get_mutable_state())  # one decision (the periodic update)
+        ms = (time.perf_counter() - t0) * 1e3
+        if record:
+            self.ms.append(ms)
+        return ms
+
+
+def bench_mppi(scenario, repeats: int = 5, start_xs=START_XS, fidelity: bool = True,
+               extra: dict | None = None, echo=print) -> dict:
+    """Times hybrid-MPPI decisions of the scenario's design ("new") and of today's design
+    (`baseline_scenario`), interleaved decision by decision: `repeats` rounds over the
+    mid-task start grasps at x in `start_xs` (each design's controller keeps its warm start per
+    start, as in a trial), after one untimed warm-up decision each. `extra` maps names to
+    further scenarios timed in the same rounds (variants to compare). Fidelity: rollout vs
+    station object displacement for `FIDELITY_ACTIONS` from each start (period 0.2 s and the
+    design's lookahead) and for the wedged case (`WEDGED`, reported apart). Returns the dict
+    written as JSON; timings are wall clock on a possibly shared machine, so the ratio
+    `speedup_vs_baseline` is the figure to compare, with the load average beside it."""
+    load_before = os.getloadavg()
+    starts = [mid_task_state(scenario, xy=(x, scenario.object.initial_xy[1])) for x in start_xs]
+    designs = {"new": scenario, "baseline": baseline_scenario(scenario)}
+    designs.update(extra or {})
+    timers = {name: _Timer(s, starts) for name, s in designs.items()}
+    for t in timers.values():
+        t.decide(0, record=False)  # helper processes start, caches fill
+    for r in range(repeats):
+        for i in range(len(starts)):
+            for name in (list(timers) if r % 2 == 0 else list(timers)[::-1]):
+                timers[name].decide(i)
+    load_after = os.getloadavg()
+    res = {}
+    new, base = timers["new"], timers["baseline"]
+    res["decision_ms_median"] = float(np.median(new.ms))
+    res["decision_ms_p95"] = float(np.percentile(new.ms, 95))
+    res.update({k: v for k, v in _design_info(scenario, new.engine).items()})
+    res["baseline_decision_ms_median"] = float(np.median(base.ms))
+    res["baseline_decision_ms_p95"] = float(np.percentile(base.ms, 95))
+    res["speedup_vs_baseline"] = res["baseline_decision_ms_median"] / res["decision_ms_median"]
+    res["decision_ratio_per_round_median"] = float(np.median(np.asarray(new.ms)
+                                                             / np.asarray(base.ms)))
+    res["baseline"] = _design_info(designs["baseline"], base.engine)
+    res["samples"] = scenario.controller.samples
+    res["decisions_timed"] = len(new.ms)
+    res["decision_ms_all"] = new.ms
+    res["baseline_decision_ms_all"] = base.ms
+    for name, t in timers.items():
+        if name not in ("new", "baseline"):
+            res.setdefault("variants", {})[name] = {
+                **_design_info(t.scenario, t.engine),
+                "decision_ms_median": float(np.median(t.ms)),
+                "decision_ms_p95": float(np.percentile(t.ms, 95)),
+                "ratio_to_new": float(np.median(t.ms) / np.median(new.ms))}
+    for t in timers.values():
+        t.engine.close()
+    echo(f"decisions: new {res['decision_ms_median']:.0f} ms median, "
+         f"{res['decision_ms_p95']:.0f} p95 ({res['lookahead_s']:.1f} s lookahead); baseline "
+         f"{res['baseline_decision_ms_median']:.0f} ms ({res['baseline']['lookahead_s']:.1f} s): "
+         f"speedup {res['speedup_vs_baseline']:.2f}x; load {load_before[0]:.2f}")
+    if fidelity:
+        cache_nominal, cache_wedged = {}, {}
+        wedged_sc, wedged_start = _wedged_case(scenario)
+        for prefix, s in (("", scenario), ("baseline_", designs["baseline"])):
+            engine = RolloutEngine(s, processes=1)
+            cases = [{"start_x_mm": x * 1e3, "wedged": False, "start": _start_json(st),
+                      "actions": rollout_fidelity(s, engine, st, FIDELITY_ACTIONS, cache_nominal)}
+                     for x, st in zip(start_xs, starts)]
+            ws = copy.deepcopy(s)
+            ws.servo.current_limit = WEDGED["current_limit"]
+            wengine = RolloutEngine(ws, processes=1)
+            cases.append({"wedged": True, "start": _start_json(wedged_start),
+                          "current_limit": WEDGED["current_limit"],
+                          "actions": rollout_fidelity(ws, wengine, wedged_start,
+                                                      [WEDGED["action"]], cache_wedged)})
+            res.update(_fidelity_summary(cases, prefix))
+            res[f"{prefix}fidelity_cases"] = cases
+        echo(f"fidelity (rollout vs station object displacement): new median "
+             f"{res['fidelity_period_mm_median']:.2f} mm per 0.2 s (max "
+             f"{res['fidelity_period_mm_max']:.2f}), {res['fidelity_lookahead_mm_median']:.2f} "
+             f"mm over the lookahead (max {res['fidelity_lookahead_mm_max']:.2f}); baseline "
+             f"{res['baseline_fidelity_period_mm_median']:.2f} / "
+             f"{res['baseline_fidelity_lookahead_mm_median']:.2f} mm; wedged: station "
+             f"{res['wedged_station_period_mm']:.2f} mm, rollout "
+             f"{res['wedged_rollout_period_mm']:.2f} mm (baseline "
+             f"{res['baseline_wedged_rollout_period_mm']:.2f} mm) per 0.2 s")
+    res["targets"] = {"decision_ms_median": 200.0, "decision_ms_p95": 250.0, "lookahead_s": 1.0,
+                      "fidelity_period_mm_median": 1.5, "fidelity_lookahead_mm_median": 2.0}
+    res["load_average"] = {"before": list(load_before), "after_timing": list(load_after),
+                           "end": list(os.getloadavg())}
+    res["environment"] = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OMP_WAIT_POLICY")}
+    res["machine"] = machine_info()
+    return res
+
+
+def _start_json(start) -> dict:
+    q, m, obj = start
+    return {"q": np.asarray(q).tolist(), "motors": np.asarray(m).tolist(),
+            "object": np.asarray(obj).tolist()}

@@ -46,10 +46,15 @@ class HandHandles:
     tendon_ids: tuple
 
 
-def plant_config(scenario: Scenario, time_step: float | None = None) -> MultibodyPlantConfig:
+def plant_config(scenario: Scenario, time_step: float | None = None,
+                 contact_approximation: str | None = None) -> MultibodyPlantConfig:
+    """The plant's config: the scenario's `plant` section unless `time_step` or
+    `contact_approximation` ("sap", "similar", "lagged") override it (the rollout model)."""
     return MultibodyPlantConfig(
         time_step=scenario.plant.time_step if time_step is None else time_step,
-        discrete_contact_approximation=scenario.plant.discrete_contact_approximation,
+        discrete_contact_approximation=(scenario.plant.discrete_contact_approximation
+                                        if contact_approximation is None
+                                        else contact_approximation),
         contact_model="point",
         use_sampled_output_ports=False,
         penetration_allowance=0.001,
@@ -59,7 +64,8 @@ def plant_config(scenario: Scenario, time_step: float | None = None) -> Multibod
 def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
                    with_table: bool = True, time_step: float | None = None,
                    object_collision: bool = True, finger_position_control: bool = False,
-                   object_base: str = "free", planar_damping=(40.0, 40.0, 0.05)):
+                   object_base: str = "free", planar_damping=(40.0, 40.0, 0.05),
+                   contact_approximation: str | None = None):
     """Adds plant + scene graph to `builder`, loads hand, table and object, finalizes.
 
     Returns (plant, scene_graph, HandHandles). The object's default pose is the scenario's
@@ -69,12 +75,15 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
     the table plane instead of a free body resting on feet; the table's Coulomb friction is
     then approximated by the joint's viscous damping `planar_damping` (N s/m, N s/m, N m s).
 
+    contact_approximation overrides the scenario's plant.discrete_contact_approximation.
+
     finger_position_control=True makes a kinematic-hand variant for models that replay
     measured joint motion (e.g. the estimator's motion model): every finger joint gets a stiff
     implicit-PD actuator and the tendons are left out. The `hand` instance's desired state is in
     actuator order, spools first: [motors2, q6, v_motors2, v6].
     """
-    plant, scene_graph = AddMultibodyPlant(plant_config(scenario, time_step), builder)
+    plant, scene_graph = AddMultibodyPlant(
+        plant_config(scenario, time_step, contact_approximation), builder)
     parser = make_parser(plant)
     (hand,) = parser.AddModels(url=HAND_URL)
     table = parser.AddModels(url=TABLE_URL)[0] if with_table else None
