@@ -6,9 +6,11 @@ estimated object (x, y, theta), upright and at rest, zero velocities), holds one
 configuration over the whole horizon (the braked joints are Locked in that configuration's own
 context), and applies one motor command per horizon step (`substeps` plant steps each).
 
-Rollouts run in C++ through `BatchEvalUniquePeriodicDiscreteUpdate`, one call per
-(configuration, horizon step) over that configuration's samples, on `controller.workers`
-threads (the GIL is released). With `controller.rollout_processes` = P > 1 the engine also
+With `controller.workers` = 1 (the default) each sample is stepped in its configuration's own
+context (`CalcForcedDiscreteVariableUpdate`; as fast per step as a batch call, without its
+context clone per call); with more threads rollouts run through
+`BatchEvalUniquePeriodicDiscreteUpdate`, one call per (configuration, horizon step) over that
+configuration's samples (the GIL is released). With `controller.rollout_processes` = P > 1 the engine also
 starts P - 1 persistent helper processes, each building its own rollout Diagram and contexts
 from the scenario: every batch is split sample by sample into P parts, one computed here and
 the others in the helpers, with one exchange of arrays per batch (no per-call barriers; the
@@ -66,7 +68,9 @@ class RolloutEngine:
         self.contact_tolerance = contact_tolerance
         self.object_base = c.rollout_object_base
         builder = DiagramBuilder()
+        # A planar object never touches the table (its damping stands in for the friction).
         plant, _, h = add_hand_plant(builder, scenario, time_step=self.time_step,
+                                     with_table=self.object_base == "free",
                                      object_base=self.object_base,
                                      planar_damping=c.rollout_planar_damping,
                                      contact_approximation=c.rollout_contact_approximation)
@@ -79,14 +83,15 @@ class RolloutEngine:
                         if self.object_base == "planar" else None)
         self._obj_q = (self._planar.position_start() if self._planar is not None
                        else h.object_body.floating_positions_start())
-        self._contexts = []
+        self._contexts, self._inputs, self._discrete = [], [], []
         for k in range(NUM_CONFIGS):
             ctx = self.diagram.CreateDefaultContext()
             pc = plant.GetMyMutableContextFromRoot(ctx)
             for joint, on in zip(h.joints, BRAKE_CONFIGS[k]):
                 if on:
                     joint.Lock(pc)
-            self.diagram.get_input_port(0).FixValue(ctx, np.zeros(4))
+            self._inputs.append(self.diagram.get_input_port(0).FixValue(ctx, np.zeros(4)))
+            self._discrete.append(self.diagram.AllocateDiscreteVariables())
             self._contexts.append(ctx)
         self._scratch = self.diagram.CreateDefaultContext()
         self.kinematics = PlanarHandKinematics(scenario)
@@ -157,26 +162,56 @@ class RolloutEngine:
             self._helpers = None
 
     def run_local(self, x0, config_idx, actions):
-        """`run` in this process only."""
+        """`run` in this process only: with one thread, each sample is stepped directly in its
+        configuration's context (`CalcForcedDiscreteVariableUpdate`, no context clones); with
+        more, one BatchEval call per (configuration, horizon step) over the samples."""
         config_idx = np.asarray(config_idx, int)
         actions = np.clip(np.asarray(actions, float), self.lo, self.hi)
         n, T = actions.shape[:2]
-        miss = np.zeros((n, T))
-        xy = np.zeros((n, T, 2))
+        nx = len(x0)
+        states = np.zeros((nx, T, n))  # the state after each horizon step
         for k in np.unique(config_idx):
             ix = np.flatnonzero(config_idx == k)
-            X = np.asfortranarray(np.repeat(np.asarray(x0, float)[:, None], len(ix), axis=1))
-            times = np.zeros(len(ix))
-            U = np.zeros((4, len(ix)), order="F")
+            if self.workers == 1:
+                states[:, :, ix] = self._step_direct(k, x0, actions[ix])
+            else:
+                states[:, :, ix] = self._step_batch(k, x0, actions[ix])
+        flat = states.reshape(nx, T * n)
+        miss = self.tips_not_in_contact(flat).reshape(T, n).T
+        xy = self.object_pose_from_states(flat)[0].reshape(T, n, 2).transpose(1, 0, 2)
+        return miss.astype(float), xy
+
+    def _step_direct(self, k, x0, actions):
+        ctx, ds, u_value = self._contexts[k], self._discrete[k], self._inputs[k]
+        n, T = actions.shape[:2]
+        out = np.zeros((len(x0), T, n))
+        u = np.zeros(4)
+        for i in range(n):
+            x = np.asarray(x0, float)
             for t in range(T):
-                U[:2] = actions[ix, t].T
-                X = BatchEvalUniquePeriodicDiscreteUpdate(
-                    self.diagram, self._contexts[k], times, X, U,
-                    num_time_steps=self.substeps, input_port_index=self._port,
-                    parallelize=self._parallel)
-                miss[ix, t] = self.tips_not_in_contact(X)
-                xy[ix, t] = self.object_pose_from_states(X)[0]
-        return miss, xy
+                u[:2] = actions[i, t]
+                u_value.GetMutableData().get_mutable_value().SetFromVector(u)
+                for _ in range(self.substeps):
+                    ctx.SetDiscreteState(x)
+                    self.diagram.CalcForcedDiscreteVariableUpdate(ctx, ds)
+                    x = ds.get_vector(0).CopyToVector()
+                out[:, t, i] = x
+        return out
+
+    def _step_batch(self, k, x0, actions):
+        n, T = actions.shape[:2]
+        out = np.zeros((len(x0), T, n))
+        X = np.asfortranarray(np.repeat(np.asarray(x0, float)[:, None], n, axis=1))
+        times = np.zeros(n)
+        U = np.zeros((4, n), order="F")
+        for t in range(T):
+            U[:2] = actions[:, t].T
+            X = BatchEvalUniquePeriodicDiscreteUpdate(
+                self.diagram, self._contexts[k], times, X, U,
+                num_time_steps=self.substeps, input_port_index=self._port,
+                parallelize=self._parallel)
+            out[:, t] = X
+        return out
 
 
 class _Helpers:
