@@ -13,10 +13,13 @@ from drake_hand.station.station import MakeHandStation, add_constant_commands
 
 @pytest.fixture
 def scenario():
-    """The default scenario with the ToF noise and glitches off (deterministic geometry)."""
+    """The default scenario with the ToF noise and glitches off (deterministic geometry), its
+    rollouts in the test's own process (helper processes give identical results:
+    tests/test_rollout.py; starting one per controller would only slow the suite)."""
     s = load_scenario()
     s.tof.noise_std_mm = 0.0
     s.tof.glitch_probability = 0.0
+    s.controller.rollout_processes = 1
     return s
 
 

@@ -111,3 +111,54 @@ def test_mppi_reaches_the_goal_from_a_few_mm_away(scenario):
     pred = cl.controller.GetOutputPort("predicted_object_displacement").Eval(
         cl.controller.GetMyContextFromRoot(cl.sim.context))
     assert np.all(np.isfinite(pred)) and np.linalg.norm(pred) < 0.02
+
+class _ToyRollouts:
+    """A stand-in rollout engine: the object's x follows the left motor's distance above
+    1 rad (so MPPI winds it), both tips always in contact."""
+
+    def start_state(self, q, m, obj):
+        return np.asarray(obj, float)
+
+    def run(self, x0, idx, acts):
+        xy = np.zeros(acts.shape[:2] + (2,))
+        xy[..., 0] = x0[0] + 0.01 * (acts[..., 0] - 1.0)
+        xy[..., 1] = x0[1]
+        return np.zeros(acts.shape[:2]), xy
+
+
+def _decide(ctrl, ctx, t):
+    ctx.SetTime(t)
+    ctrl._update(ctx, ctx.get_mutable_state())
+
+
+def test_latency_next_period_applies_a_decision_one_period_later(scenario):
+    """With controller.latency next_period the plan computed at t starts at t + period (the
+    previous plan runs meanwhile); with instant it starts at t."""
+    out = {}
+    for latency in ("next_period", "instant"):
+        s = dc.replace(scenario, controller=dc.replace(scenario.controller, latency=latency))
+        ctrl = HybridMPPIController(s, rollouts=_ToyRollouts(), skip_approach=True)
+        ctx = ctrl.CreateDefaultContext()
+        start = np.array([1.0, 1.0])
+        ctrl.GetInputPort("joint_position_measured").FixValue(ctx, np.zeros(6))
+        ctrl.GetInputPort("motor_position_measured").FixValue(ctx, start)
+        ctrl.GetInputPort("object_pose_estimated").FixValue(ctx, [0.0, 0.045, 0.0])
+        cmd = ctrl.GetOutputPort("motor_position_command")
+        period = 1.0 / s.controller.rate_hz
+        _decide(ctrl, ctx, 0.0)
+        first = ctrl.get_state(ctx)
+        ctx.SetTime(period - 1e-3)
+        out[latency] = (np.array(cmd.Eval(ctx)), first)
+        _decide(ctrl, ctx, period)
+        ctx.SetTime(period)
+        out[latency] += (np.array(cmd.Eval(ctx)), ctrl.get_state(ctx))
+    held, first, at_period, second = out["next_period"]
+    np.testing.assert_allclose(held, [0.0, 0.0])  # nothing commanded before the first decision
+    assert first.pending_plan is not None
+    np.testing.assert_allclose(at_period, first.pending_plan[0])  # the decision at 0, now
+    instant_before, instant_first, _, _ = out["instant"]
+    np.testing.assert_allclose(instant_before, instant_first.plan[-1])
+    assert instant_first.pending_plan is None
+    # the toy rewards winding the left motor: the first plan moves it from the held command
+    # (rate-limited from 0), so the checks above compare different commands
+    assert first.pending_plan[-1][0] > 0.05

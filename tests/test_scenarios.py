@@ -38,6 +38,12 @@ def _write(tmp_path, text):
     ("estimator: {motion_model: kalman}", "estimator.motion_model"),
     ("object: {mass: -1}", "object.mass"),
     ("controller: {stall_decisions: -1}", "controller.stall_decisions"),
+    ("controller: {latency: later}", "controller.latency"),
+    ("controller: {selection: best}", "controller.selection"),
+    ("controller: {rollout_contact_approximation: tamsi}",
+     "controller.rollout_contact_approximation"),
+    ("controller: {rollout_processes: 0}", "controller.rollout_processes"),
+    ("controller: {horizon_step: 0.15, rollout_time_step: 0.1}", "controller.horizon_step"),
 ])
 def test_bad_scenario_input_names_the_field(tmp_path, text, field):
     with pytest.raises(ScenarioError, match=field):

@@ -38,22 +38,31 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
     @bench_app.command("mppi")
     def mppi(
         json_out: Optional[Path] = typer.Option(None, "--json", help="Write results here."),
-        repeats: int = typer.Option(5, help="Timed decisions."),
-        workers: Optional[int] = typer.Option(None, help="Rollout threads (default: scenario)."),
-        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML."),
-        rollout_time_step: Optional[float] = typer.Option(
-            None, help="Rollout plant time step (s; default: the scenario's)."),
+        repeats: int = typer.Option(5, help="Timed rounds (one decision per start grasp and design each)."),
+        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (the new design; default: diagrams/default.yaml)."),
+        variant: list[str] = typer.Option([], help="NAME=FILE: also time the scenario with the YAML overrides FILE on top, in the same rounds (repeatable)."),
+        fidelity: bool = typer.Option(True, help="Also compare rollouts with the station (about a minute)."),
     ):
-        """Time one hybrid-MPPI decision (297 x 10) from a mid-task grasp; rollout fidelity."""
+        """Time hybrid-MPPI decisions (297 x 10) of the scenario's design against today's
+        (diagrams/previous_controller.yaml), interleaved; rollout fidelity vs the station."""
         from drake_hand.experiments.bench import bench_mppi
+        from drake_hand.scenario import ScenarioError, with_overrides
 
         s = load_scenario_or_exit(scenario)
-        if rollout_time_step is not None:
-            s.controller.rollout_time_step = rollout_time_step
-        r = bench_mppi(s, repeats=repeats, workers=workers)
-        typer.echo(f"decision median {r['decision_ms_median']:.0f} ms, p95 "
-                   f"{r['decision_ms_p95']:.0f} ms ({r['samples']} x {r['horizon']}, "
-                   f"dt {r['rollout_time_step_s']} s, {r['workers']} workers); rollout vs "
-                   f"station displacement error median "
-                   f"{r['rollout_displacement_error_mm_median']:.1f} mm")
+        extra = {}
+        for v in variant:
+            name, sep, path = v.partition("=")
+            if not sep or not name or not Path(path).is_file():
+                typer.echo(f"error: --variant must be NAME=FILE with an existing FILE, got {v!r}",
+                           err=True)
+                raise typer.Exit(2)
+            try:
+                extra[name] = with_overrides(s, path)
+            except (ScenarioError, RuntimeError) as e:
+                typer.echo(f"error: --variant {name}: {str(e).splitlines()[0]}", err=True)
+                raise typer.Exit(2)
+        r = bench_mppi(s, repeats=repeats, fidelity=fidelity, extra=extra, echo=typer.echo)
+        for name, v in r.get("variants", {}).items():
+            typer.echo(f"variant {name}: {v['decision_ms_median']:.0f} ms median "
+                       f"({v['ratio_to_new']:.2f}x the new design)")
         write_json(json_out, r)

@@ -120,11 +120,13 @@ def bench_pf(scenario, particles: int = 1000, steps: int = 300, echo=print) -> d
 FIDELITY_ACTIONS = ((0, (0.1, -0.05)), (0, (0.15, 0.0)), (4, (0.1, 0.0)), (4, (0.0, 0.1)),
                     (8, (-0.05, 0.1)), (2, (0.1, 0.1)), (6, (0.05, -0.1)), (1, (-0.1, -0.1)))
 START_XS = (-0.03, 0.0, 0.03)  # m, object x of the mid-task start grasps (y = 45 mm)
-# The wedged object (docs/hand_design.md, "Servo current and the estimator's motion model"): at
-# 0.15 A the left pad pushes the cylinder down toward the palm, where palm and table friction
-# hold it; reconstructed as this grasp and push (the original state was not kept).
-WEDGED = {"current_limit": 0.15, "xy": (0.014, 0.041), "squeeze": 0.004,
-          "action": (0, (0.3, 0.0))}
+# The wedged object (docs/hand_design.md, "Servo current and the estimator's motion model": at
+# 0.15 A a push near the stall position that friction holds; the rollouts predicted 8 mm where
+# the station moved 0.1 mm). The original state was not kept; this is a reconstruction: at
+# 0.15 A, the grasp at x = 35 mm pressed toward the palm, configuration 3 and the left motor
+# 0.3 rad ahead, which the station holds to about 0.4 mm over 0.2 s.
+WEDGED = {"current_limit": 0.15, "xy": (0.035, 0.040), "squeeze": 0.005,
+          "action": (3, (0.3, 0.0))}
 
 
 def baseline_scenario(scenario):

@@ -1,0 +1,83 @@
+"""The rollout engine: helper processes and direct stepping give the same rollouts as one
+BatchEval process; the paper's selection rule and the counts it implies."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drake_hand.control.mppi import HybridMPPI, MPPIParams, trajectory_cost
+from drake_hand.control.rollout import RolloutEngine
+from drake_hand.experiments.wiring import mid_task_state
+
+
+@pytest.fixture(scope="module")
+def start_and_actions():
+    from drake_hand.scenario import load_scenario
+
+    s = load_scenario()
+    start = mid_task_state(s, xy=(0.0, 0.045))
+    rng = np.random.default_rng(0)
+    idx = np.repeat(np.arange(9), 3)
+    acts = start[1][None, None, :] + np.cumsum(rng.normal(0, 0.05, (27, 10, 2)), axis=1)
+    return s, start, idx, acts
+
+
+def test_processes_and_direct_stepping_match_batch_eval(start_and_actions):
+    s, start, idx, acts = start_and_actions
+    batch = RolloutEngine(s, processes=1, workers=2)
+    direct = RolloutEngine(s, processes=1, workers=1)
+    split = RolloutEngine(s, processes=2, workers=1)
+    try:
+        ref = batch.run(batch.start_state(*start), idx, acts)
+        for engine in (direct, split):
+            miss, xy = engine.run(engine.start_state(*start), idx, acts)
+            np.testing.assert_array_equal(miss, ref[0])
+            np.testing.assert_allclose(xy, ref[1], rtol=0, atol=1e-12)
+        # the pushes move the object: the comparison is not between resting states
+        assert np.abs(ref[1][:, -1] - start[2][:2]).max() > 1e-3
+        assert split._helpers is not None
+        procs = list(split._helpers._procs)
+    finally:
+        split.close()
+    assert all(p.poll() is not None for p in procs)  # close() stopped the helper
+
+
+def _toy_rollout(calls):
+    gain = np.linspace(0.002, 0.01, 9)
+
+    def rollout(idx, acts):
+        calls.append(len(idx))
+        dx = np.cumsum((acts[..., 0] - 1.0) * gain[idx][:, None], axis=1)
+        miss = (acts[..., 1] > 1.0).astype(float)  # "out of contact" above 1 rad
+        return miss, np.stack([dx, np.zeros_like(dx)], axis=-1)
+    return rollout
+
+
+@pytest.mark.parametrize("selection", ["averages", "min_sample"])
+def test_selection_rule_costs_and_rollout_count(selection, start_and_actions):
+    import dataclasses as dc
+
+    s = start_and_actions[0]
+    p = dc.replace(MPPIParams.from_scenario(s), selection=selection, noise_std=0.3,
+                   max_step=np.inf)
+    goal = np.array([0.05, 0.0])
+    mppi = HybridMPPI(p, goal)
+    calls = []
+    rollout = _toy_rollout(calls)
+    res = mppi.plan(mppi.initial_nominals([1.0, 0.9]), -1, rollout, np.random.default_rng(1))
+    assert sum(calls) == p.rollouts_per_decision
+    assert p.rollouts_per_decision == 297 + (9 if selection == "averages" else 1)
+    if selection == "averages":
+        # each configuration's cost is its averaged sequence's own rolled-out cost
+        miss, xy = _toy_rollout([])(np.arange(9), res.nominals)
+        want = trajectory_cost(miss, xy[:, -1], goal, p.c1, p.c2)
+        np.testing.assert_allclose(res.config_costs, want)
+        assert np.all(np.isfinite(res.predicted_xy))
+        assert res.config == int(np.argmin(want))
+    else:
+        per = p.per_config
+        want = [res.sample_costs[k * per:(k + 1) * per].min() for k in range(9)]
+        np.testing.assert_allclose(res.config_costs, want)
+        assert np.isfinite(res.predicted_xy[res.config]).all()
+        assert np.isnan(np.delete(res.predicted_xy, res.config, axis=0)).all()
