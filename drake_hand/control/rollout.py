@@ -289,6 +289,10 @@ def serve_helper(conn) -> None:
         if msg is None:
             return
         try:
-            conn.send(engine.run_local(*msg))
+            result = engine.run_local(*msg)
         except Exception as e:
-            conn.send(e)
+            result = e
+        try:
+            conn.send(result)
+        except OSError:  # the controller's process has gone
+            return

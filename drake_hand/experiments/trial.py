@@ -120,6 +120,7 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
         t = round(t + SAMPLE_PERIOD, 9)
         sim.advance_to(t)
     wall = time.perf_counter() - wall0
+    parts.controller.rollouts.close()  # its helper processes (the Diagram may outlive the trial)
     if bar is not None:
         bar.close()
     result = {"sensing": scenario.estimator.sensing, "seed": scenario.estimator.seed}
