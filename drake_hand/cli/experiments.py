@@ -32,7 +32,9 @@ def _summary_lines(r: dict) -> list[str]:
         f"at {f(r['first_contact_time_s'], ' s', '{:.1f}')}",
         f"wall time          {r['wall_time_s']:.1f} s (real-time factor "
         f"{f(r['real_time_factor'], '', '{:.2f}')})",
-        f"MPPI decision      {f(r.get('decision_ms_median'), ' ms', '{:.0f}')} median",
+        f"MPPI decision      {f(r.get('decision_ms_median'), ' ms', '{:.0f}')} median, "
+        f"{f(r.get('decision_ms_p95'), ' ms', '{:.0f}')} p95; "
+        f"{r.get('late_decisions', 0)} longer than the control period",
     ]
 
 
@@ -80,6 +82,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         meshcat: bool = typer.Option(False, "--meshcat", help="Serve the live viewer and print its URL."),
         hardware: bool = typer.Option(False, "--hardware", help="Run on the real hand through the LCM driver."),
         duration: Optional[float] = typer.Option(None, help="Stop after this much (simulated) time."),
+        realtime: bool = typer.Option(False, "--realtime", help="Pace the simulation by the wall clock (decisions still block it; late decisions are counted)."),
     ):
         """Run the paper's task once: approach, then MPPI moves the object to the goal."""
         s = load_scenario_or_exit(scenario)
@@ -96,7 +99,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             return
         from drake_hand.experiments.trial import run_trial
 
-        result = run_trial(s, meshcat=mc, seed=seed, max_time=duration)
+        result = run_trial(s, meshcat=mc, seed=seed, max_time=duration, realtime=realtime)
         for line in _summary_lines(result):
             typer.echo(line)
         write_json(json_out, result)

@@ -67,11 +67,19 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
 
 
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
-              max_time: float | None = None) -> dict:
-    """Runs the paper's task once in simulation; returns the metrics and the time series."""
+              max_time: float | None = None, realtime: bool = False) -> dict:
+    """Runs the paper's task once in simulation; returns the metrics and the time series.
+
+    realtime=True paces the simulation by the wall clock (Simulator target real-time rate 1).
+    A decision still blocks the Diagram while it runs (drake#11093), so the simulation falls
+    behind the wall clock when decisions overrun; `late_decisions` counts the decisions that
+    took longer than the control period (with controller.latency next_period those are the
+    ones the hand would not have had in time)."""
     scenario = _seeded(scenario, seed)
     parts = build_trial_diagram(scenario, meshcat=meshcat)
     sim = StationSimulator(parts.diagram, scenario)
+    if realtime:
+        sim.simulator.set_target_realtime_rate(1.0)
     if meshcat is not None:
         meshcat.StartRecording(frames_per_second=15.0)
     root = sim.context
@@ -131,7 +139,14 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     result["real_time_factor"] = t / wall if wall > 0 else None
     decisions = np.asarray(series.decision_ms)
     decisions = decisions[decisions > 0]  # TrialSeries records 0 outside MPPI
+    # one value per decision: the series samples each decision's time twice per period
+    decisions = decisions[np.r_[True, np.diff(decisions) != 0]] if decisions.size else decisions
     result["decision_ms_median"] = float(np.median(decisions)) if decisions.size else None
+    result["decision_ms_p95"] = (float(np.percentile(decisions, 95)) if decisions.size
+                                 else None)
+    period_ms = 1e3 / scenario.controller.rate_hz
+    result["late_decisions"] = int(np.sum(decisions > period_ms))
+    result["realtime"] = bool(realtime)
     result["series"] = dc.asdict(series)
     return result
 
