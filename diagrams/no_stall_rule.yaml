@@ -1,5 +1,9 @@
-# The default scenario with the paper's configuration selection only: no stall rule
-# (controller.stall_decisions: 0). Compare (README, "Choosing the lookahead and the stall rule"):
+# The controller before issue 11 without its stall rule (controller.stall_decisions: 0):
+# configuration costs from the cheapest sample and commands taking effect at the decision's
+# instant, as the README's "Choosing the lookahead and the stall rule" table was measured.
+# Compare:
 #   drake-hand experiment --scenario diagrams/no_stall_rule.yaml
 controller:
   stall_decisions: 0
+  selection: min_sample
+  latency: instant

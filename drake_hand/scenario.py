@@ -192,16 +192,20 @@ class ControllerConfig:
     # The rollout model (docs/controller.md): its plant time step (s), the object's base
     # ("free": as the station, a free body on feet with table contact; "planar": a PlanarJoint
     # with viscous damping `rollout_planar_damping` (N s/m, N s/m, N m s) standing in for table
-    # friction) and its contact approximation (the station keeps plant.*).
-    rollout_time_step: float = 0.1
-    rollout_object_base: str = "planar"
+    # friction, and no table) and its contact approximation (the station keeps plant.*). The
+    # planar, lagged model at 0.1 s steps (`diagrams/planar_rollouts.yaml`, a 1 s lookahead at
+    # the same cost) matches the station better open loop but did worse in closed loop.
+    rollout_time_step: float = 0.04
+    rollout_object_base: str = "free"
     rollout_planar_damping: list[float] = dc.field(default_factory=lambda: [40.0, 40.0, 0.05])
-    rollout_contact_approximation: str = "lagged"
+    rollout_contact_approximation: str = "sap"
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
-    # rollout_time_step; horizon * horizon_step is the lookahead (1.0 s). The controller
+    # rollout_time_step; horizon * horizon_step is the lookahead (0.4 s). The controller
     # executes the plan's first 1 / (rate_hz * horizon_step) steps each period; with
     # horizon_step = 1 / rate_hz it is the paper's "execute the first action" (2 s lookahead).
-    horizon_step: float = 0.1
+    # 0.08 (0.8 s) was the default before: same success (8/10 proximity trials), twice the
+    # decision time (README, "Choosing the lookahead and the stall rule").
+    horizon_step: float = 0.04
     # Nominal motor sequences are kept within slack_margin (rad of the motor) below the angle at
     # which the tendon is taut at the measured joints: a released finger is held by friction
     # on the object, not by its spring, and slack must be wound back before it pushes again.
