@@ -175,20 +175,19 @@ class ControllerConfig:
     # Also sample, per configuration, the 8 full-speed motor ramps (squeeze, release, roll).
     ramp_samples: bool = True
     # The rollout model (docs/controller.md): its plant time step (s), the object's base
-    # ("free": as the station, a free body on feet with table contact; "planar": a PlanarJoint
-    # with viscous damping `rollout_planar_damping` (N s/m, N s/m, N m s) standing in for table
-    # friction, and no table) and its contact approximation (the station keeps plant.*);
-    # `diagrams/planar_rollouts.yaml` is the 1 s lookahead alternative (docs/controller.md).
-    rollout_time_step: float = 0.04
-    rollout_object_base: str = "free"
-    rollout_planar_damping: list[float] = dc.field(default_factory=lambda: [40.0, 40.0, 0.05])
-    rollout_contact_approximation: str = "sap"
+    # ("planar": a PlanarJoint with viscous damping `rollout_planar_damping` (N s/m, N s/m,
+    # N m s) standing in for table friction, and no table; "free": as the station, a free body
+    # on feet with table contact) and its contact approximation (the station keeps plant.*).
+    rollout_time_step: float = 0.1
+    rollout_object_base: str = "planar"
+    rollout_planar_damping: list[float] = dc.field(default_factory=lambda: [10.0, 10.0, 0.05])
+    rollout_contact_approximation: str = "lagged"
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
-    # rollout_time_step; horizon * horizon_step is the lookahead (0.4 s). The controller
+    # rollout_time_step; horizon * horizon_step is the lookahead (1.0 s). The controller
     # executes the plan's first 1 / (rate_hz * horizon_step) steps each period; with
     # horizon_step = 1 / rate_hz it is the paper's "execute the first action" (a 2 s
-    # lookahead; the choice: README, "Choosing the lookahead and the stall rule").
-    horizon_step: float = 0.04
+    # lookahead).
+    horizon_step: float = 0.1
     # Nominal motor sequences are kept within slack_margin (rad of the motor) below the angle at
     # which the tendon is taut at the measured joints: a released finger is held by friction
     # on the object, not by its spring, and slack must be wound back before it pushes again.

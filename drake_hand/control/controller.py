@@ -21,7 +21,7 @@ one abstract-state `ControllerState`. The only thing on `self` is the rollout en
 (RolloutEngine: the rollout Diagram and its per-configuration contexts) and immutable
 configuration.
 
-The MPPI horizon step is controller.horizon_step (0.04 s by default), shorter than the control
+The MPPI horizon step is controller.horizon_step (0.1 s by default), shorter than the control
 period (0.2 s): over one period the motor command follows the chosen plan's first
 period/horizon_step steps (a zero-order hold on each), and the warm start shifts every
 configuration's sequence by that many steps (with horizon_step = period this is the paper's
