@@ -195,7 +195,7 @@ class PlanResult:
     config: int  # chosen configuration
     sequence: np.ndarray  # (T, 2) its averaged motor sequence
     nominals: np.ndarray  # (K, T, 2) all averaged sequences (not yet shifted)
-    config_costs: np.ndarray  # (K,)
+    config_costs: np.ndarray  # (K,) the costs the selection compared (MPPIParams.selection)
     sample_costs: np.ndarray  # (N,)
     predicted_xy: np.ndarray  # (K, T, 2) object (x, y) along each averaged rollout (NaN if none)
 
@@ -221,9 +221,11 @@ class HybridMPPI:
 
     def plan(self, nominals, current: int, rollout: RolloutFn, rng: np.random.Generator,
              start=None, set_aside: bool = False) -> PlanResult:
-        """One decision: `samples` rollouts, then one of the chosen configuration's averaged
-        sequence (its predicted object path). `start` (2,): the motor command being executed,
-        from which sequences are rate-limited. set_aside: see select_configuration."""
+        """One decision: `samples` rollouts, then the averaged sequences' rollouts (all 9 with
+        selection "averages", whose costs choose the configuration; the chosen one's with
+        "min_sample"), `MPPIParams.rollouts_per_decision` in all. `start` (2,): the motor
+        command the new sequences follow on, from which they are rate-limited. set_aside: see
+        select_configuration."""
         p = self.p
         idx, acts = sample_sequences(nominals, p.per_config, p.noise_std, p.lo, p.hi, rng,
                                      p.random_walk,
