@@ -96,6 +96,36 @@ def check_devices(cfg: HardwareConfig, echo=typer.echo) -> list[str]:
     return problems
 
 
+def check_log(path: Path) -> str:
+    """Refuse (exit 2, one line) a file that is not an LCM log; '' if it is whole, else one
+    line saying its last event is cut short (the complete ones are still replayed)."""
+    import lcm
+
+    if not Path(path).is_file():
+        _fail(f"log {path} not found")
+    try:
+        log = lcm.EventLog(str(path), "r")
+        events, end = 0, 0
+        while True:
+            try:
+                ev = log.read_next_event()
+            except OSError:
+                break
+            if ev is None:
+                break
+            events, end = events + 1, log.tell()
+        size = log.size()
+        log.close()
+    except Exception as e:
+        _fail(f"log {path}: not readable as an LCM log ({e})", 2)
+    if events == 0:
+        _fail(f"log {path}: no complete LCM event in {size} bytes (not an LCM log?)", 2)
+    if end < size:
+        return (f"log {path}: the last {size - end} bytes are a truncated event (ignored); "
+                f"{events} complete events")
+    return ""
+
+
 def register(app: typer.Typer, bench_app: typer.Typer) -> None:
     @app.command("driver")
     def driver(
@@ -156,11 +186,26 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                                             "emulated (simulated) world here (--physics sim)."),
         duration: Optional[float] = typer.Option(None, help="Stop after this many wall s "
                                                  "(default: until Ctrl-C)."),
+        fault: Optional[list[str]] = typer.Option(
+            None, "--fault", help="Inject a fault (repeatable): TARGET:KIND[=VALUE][@START]. "
+            "servoN: late=DUR, short, badcrc, bitflip, foreign, silent, hwerror=BITS; board: "
+            "corrupt[=FRACTION], silent[=DUR], portloss[=DUR]. E.g. servo2:late=60ms, "
+            "servo1:hwerror=0x20@3s, board:portloss=2s@5s."),
     ) -> None:
         """Emulate the servos and the board on pseudo-terminals until Ctrl-C (or --duration)."""
+        from drake_hand.cli.common import check_number, check_writable
         from drake_hand.emulation.emulated_hand import EmulatedHand
         from drake_hand.hardware.driver import HandDriver
 
+        check_number("--duration", duration, positive=True)
+        check_number("--realtime-rate", realtime_rate, positive=True)
+        check_writable("--html", html)
+        from drake_hand.emulation.faults import FaultError, FaultSchedule, parse_fault
+
+        try:
+            faults = [parse_fault(f) for f in (fault or [])]
+        except FaultError as e:
+            _fail(str(e), 2)
         if physics not in ("sim", "internal"):
             _fail(f"--physics {physics!r}: expected 'sim' or 'internal'", 2)
         if html is not None and physics != "sim":
@@ -168,6 +213,10 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         from drake_hand.cli.common import load_scenario_or_exit
 
         cfg = _load(config)
+        for f in faults:
+            if f.target != "board" and f.target not in cfg.servo_ids:
+                _fail(f"--fault servo{f.target}: no servo {f.target} (servo_ids "
+                      f"{cfg.servo_ids})", 2)
         scn = load_scenario_or_exit(scenario)
         sim_physics = meshcat = None
         if physics == "sim":
@@ -185,6 +234,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         if sim_physics is not None:
             sim_physics.attach(hand)
         hand.start()
+        schedule = FaultSchedule(hand, faults, echo=typer.echo).start() if faults else None
         typer.echo(f"dynamixel port: {hand.dynamixel_port}")
         typer.echo(f"board port: {hand.board_port}")
         typer.echo(f"physics: {physics}" + (f" (simulated station, realtime rate "
@@ -213,6 +263,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         except KeyboardInterrupt:
             pass
         finally:
+            if schedule is not None:
+                schedule.stop()
             if drv is not None:
                 drv.stop()
                 drv_thread.join(timeout=5.0)
@@ -246,9 +298,16 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         --duration."""
         from pydrake.geometry import Meshcat
 
-        from drake_hand.cli.common import load_scenario_or_exit, write_replay
+        from drake_hand.cli.common import (
+            check_number,
+            check_writable,
+            load_scenario_or_exit,
+            write_replay,
+        )
         from drake_hand.experiments.teleop import run_teleop
 
+        check_number("--duration", duration, positive=True)
+        check_writable("--html", html)
         s = load_scenario_or_exit(scenario)
         cfg = _load(config, lcm_url=lcm_url) if hardware else None
         meshcat = Meshcat()
@@ -276,9 +335,11 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         meshcat: bool = typer.Option(False, "--meshcat", help="Serve the live viewer."),
     ) -> None:
         """Feed a logged hand_status_t stream to the particle filter offline; show / write it."""
-        from drake_hand.cli.common import load_scenario_or_exit, write_replay
+        from drake_hand.cli.common import check_writable, load_scenario_or_exit, write_replay
         from drake_hand.experiments.replay import replay_log
 
+        check_writable("--html", html)
+        warning = check_log(log)
         s = load_scenario_or_exit(scenario)
         cfg = _load(config)
         if sensing is not None and sensing not in ("proximity", "tactile"):
@@ -295,6 +356,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                            channel=channel or cfg.status_channel, echo=typer.echo)
         except (FileNotFoundError, ValueError) as e:
             _fail(str(e))
+        if warning:
+            typer.echo(f"warning: {warning}", err=True)
         e = r["estimates"][-1]
         typer.echo(f"replayed {len(r['times'])} messages ({r['times'][-1]:.2f} s); final "
                    f"estimate ({e[0] * 1e3:.1f}, {e[1] * 1e3:.1f}) mm")
