@@ -44,6 +44,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         json_out: Optional[Path] = typer.Option(None, "--json", help="Write results here."),
         repeats: int = typer.Option(5, help="Timed rounds (one decision per start grasp and design each)."),
         scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (the new design; default: diagrams/default.yaml)."),
+        workers: Optional[int] = typer.Option(None, help="Rollout threads per process for the scenario's design (default: the scenario's controller.workers)."),
         variant: list[str] = typer.Option([], help="NAME=FILE: also time the scenario with the YAML overrides FILE on top, in the same rounds (repeatable)."),
         fidelity: bool = typer.Option(True, help="Also compare rollouts with the station (about a minute)."),
     ):
@@ -54,9 +55,10 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
 
         check_number("--repeats", repeats, minimum=1)
         check_number("--workers", workers, minimum=1)
-        check_number("--rollout-time-step", rollout_time_step, positive=True)
         check_writable("--json", json_out)
         s = load_scenario_or_exit(scenario)
+        if workers is not None:
+            s.controller.workers = workers
         extra = {}
         for v in variant:
             name, sep, path = v.partition("=")
