@@ -25,7 +25,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
 
         sc = load_scenario_or_exit(scenario)
         res = bench_pf(sc, particles, steps, echo=typer.echo)
-        res["targets"] = {"sensor_update_ms": 1.0, "step_ms": 33.0, "large_rate_hz": 30.0}
+        res["targets"] = {"sensor_update_ms": 0.5, "step_ms": 2.0, "large_rate_hz": 100.0}
         if large:
             big = bench_pf(load_scenario_or_exit(scenario), large, max(20, steps // 5),
                            echo=typer.echo)

@@ -179,12 +179,16 @@ class ParticleFilterEstimator(LeafSystem):
             log.warning("estimator: non-finite joint measurement %s; skipping the update", q6)
             return dc.replace(s, particles=particles, log_w=log_w, rejected=s.rejected + n_rej)
         view = self._sensor.hand_view(q6)
-        z_exp = self._sensor.expected_readings(particles, view)
+        z_exp, (z_hand, on_object) = self._sensor.expected_readings(
+            particles, view, with_object_mask=True)
         if self.mode == "tactile":
             z = tactile_truncate(z, cfg.d_tact_max_mm)
             z_exp = tactile_truncate(z_exp, cfg.d_tact_max_mm)
+            z_hand = tactile_truncate(z_hand, cfg.d_tact_max_mm)
+        # Entries off the object equal the beam's hand reading: evaluated once per beam.
         new_log_w = log_w + beam_log_likelihood(z, z_exp, cfg.sigma_mm, cfg.w1, cfg.w2,
-                                                cfg.z_max_mm, valid_mask=valid)
+                                                cfg.z_max_mm, valid_mask=valid,
+                                                shared=(z_hand, on_object))
         n_pen = 0
         if cfg.reject_penetrating:
             pen = self._sensor.penetrating(particles, view)

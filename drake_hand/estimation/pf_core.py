@@ -24,19 +24,6 @@ __all__ = [
 _LOG_SQRT_2PI = 0.5 * np.log(2.0 * np.pi)
 
 
-def _logaddexp_scalar(a: np.ndarray, b: float) -> np.ndarray:
-    """log(exp(a) + exp(b)) for an array a and a scalar b (cheaper than np.logaddexp)."""
-    if b == -np.inf:
-        return a
-    m = np.maximum(a, b)
-    e = np.abs(a - b)
-    np.negative(e, out=e)
-    np.exp(e, out=e)
-    np.log1p(e, out=e)
-    e += m
-    return e
-
-
 def beam_log_likelihood(
     z_meas,
     z_exp,
@@ -45,6 +32,7 @@ def beam_log_likelihood(
     w2: float = 0.05,
     z_max: float = 255.0,
     valid_mask=None,
+    shared=None,
 ) -> np.ndarray:
     """log p(z | x_i) = sum_j log(eta_ij (w1 N(z_j; z*_ij, sigma^2) + w2 U(z_j; 0, z_max))).
 
@@ -52,6 +40,11 @@ def beam_log_likelihood(
     should be passed as the device's no-target value, e.g. z_max; +inf is tolerated and
     reduces that beam to the uniform term). sigma [mm]. valid_mask (M,) bool: False beams are
     skipped (contribute 0). Returns (N,) log-likelihoods (finite for finite inputs).
+
+    shared: optional (z_common (M,), distinct (N, M) bool), a promise that z_exp[i, j] ==
+    z_common[j] wherever distinct[i, j] is False (e.g. beams that end on the hand, not the
+    object, read the same for every particle). Those entries are then evaluated once per beam
+    instead of once per particle; the result is the same.
 
     eta normalises the mixture over the sensor's range [0, z_max]:
     eta_ij = 1 / (w1 * P_ij + w2), where P_ij = Phi((z_max - z*)/sigma) - Phi(-z*/sigma) is
@@ -62,20 +55,85 @@ def beam_log_likelihood(
     z_exp = np.asarray(z_exp, dtype=float)
     if z_exp.shape[-1] != z_meas.shape[-1]:
         raise ValueError(f"z_exp {z_exp.shape} does not match z_meas {z_meas.shape}")
+    if shared is not None:
+        z_common, distinct = np.asarray(shared[0], float), np.asarray(shared[1], bool)
     if valid_mask is not None:
         valid_mask = np.asarray(valid_mask, dtype=bool)
         z_meas = z_meas[valid_mask]
         z_exp = z_exp[..., valid_mask]
+        if shared is not None:
+            z_common, distinct = z_common[valid_mask], distinct[..., valid_mask]
     if z_meas.size == 0:
         return np.zeros(z_exp.shape[:-1])
-    inv_s = 1.0 / sigma
-    r = (z_meas - z_exp) * inv_s
-    log_gauss = (np.log(w1) - np.log(sigma) - _LOG_SQRT_2PI) - 0.5 * r * r
-    log_unif = np.log(w2 / z_max) if w2 > 0.0 else -np.inf
-    log_mix = _logaddexp_scalar(log_gauss, log_unif)
-    mass = ndtr((z_max - z_exp) * inv_s) - ndtr(-z_exp * inv_s)
-    log_eta = -np.log(w1 * mass + w2)
-    return np.sum(log_mix + log_eta, axis=-1)
+    # Beam-major: (M, ...) views, so the sum over beams adds whole rows (the filter's arrays
+    # are stored that way already, see BeamSensorModel.expected_readings).
+    z_col = z_meas.reshape((-1,) + (1,) * (z_exp.ndim - 1))
+    z_t = np.moveaxis(z_exp, -1, 0)
+    if shared is None:
+        return np.sum(_beam_log_terms(z_col, z_t, sigma, w1, w2, z_max), axis=0)
+    # Beams on which some particle sees something else than the common reading are evaluated
+    # per particle, the others once.
+    distinct_t = np.moveaxis(distinct, -1, 0)
+    per_particle = distinct_t.reshape(distinct_t.shape[0], -1).any(axis=1)
+    if per_particle.all():
+        return np.sum(_beam_log_terms(z_col, z_t, sigma, w1, w2, z_max), axis=0)
+    terms = np.empty(z_t.shape)
+    common = ~per_particle
+    terms[common] = _beam_log_terms(z_col[common], z_common[common].reshape(z_col[common].shape),
+                                    sigma, w1, w2, z_max)
+    if per_particle.any():
+        terms[per_particle] = _beam_log_terms(z_col[per_particle], z_t[per_particle], sigma, w1,
+                                              w2, z_max)
+    return np.sum(terms, axis=0)
+
+
+# Phi(x) rounds to exactly 1.0 for x >= _NDTR_ONE, and Phi(x) for x <= -_NDTR_ONE is below half
+# a unit in the last place of any mass in [0.5, 1] (so subtracting it changes nothing): the
+# likelihood skips those evaluations (a third of the update's time) with the same result.
+_NDTR_ONE = 8.5
+assert ndtr(_NDTR_ONE) == 1.0 and ndtr(-_NDTR_ONE) < 0.25 * np.spacing(0.5)
+
+
+def _beam_log_terms(z_meas, z_exp, sigma, w1, w2, z_max) -> np.ndarray:
+    """log(eta (w1 N(z; z*, sigma^2) + w2 / z_max)) elementwise (z_meas broadcast on z_exp).
+
+    Written for few passes over the (particles x beams) arrays: the mixture as
+    log U + log1p(exp(log N - log U)) (the Gaussian's log-density minus the uniform's is at
+    most log(w1 z_max / (w2 sigma sqrt(2 pi))), far from overflow), and Phi evaluated only
+    where it is not exactly 1 (or 0) in double precision."""
+    c_gauss = np.log(w1) - np.log(sigma) - _LOG_SQRT_2PI
+    d = np.subtract(z_meas, z_exp)
+    d *= d
+    if w2 > 0.0:
+        log_unif = np.log(w2 / z_max)
+        d *= -0.5 / (sigma * sigma)
+        d += c_gauss - log_unif
+        np.exp(d, out=d)
+        np.log1p(d, out=d)
+        d += log_unif
+    else:
+        d *= -0.5 / (sigma * sigma)
+        d += c_gauss
+    log_mix = d
+    # eta's Gaussian mass over [0, z_max]: Phi((z_max - z*)/sigma) - Phi(-z*/sigma).
+    z_exp = np.asarray(z_exp, float)
+    near_max = z_exp > z_max - _NDTR_ONE * sigma
+    near_zero = z_exp < _NDTR_ONE * sigma
+    if np.any(z_exp > z_max):  # not from the filter (it reports at most z_max)
+        mass = ndtr((z_max - z_exp) / sigma)
+    else:
+        mass = np.ones(z_exp.shape)
+        if near_max.any():
+            mass[near_max] = ndtr((z_max - z_exp[near_max]) / sigma)
+    if near_zero.all():
+        mass -= ndtr(z_exp / -sigma)
+    elif near_zero.any():
+        mass[near_zero] -= ndtr(z_exp[near_zero] / -sigma)
+    mass *= w1
+    mass += w2
+    np.log(mass, out=mass)
+    log_mix -= mass
+    return log_mix
 
 
 def validate_readings(z, z_max: float = 255.0):

@@ -13,10 +13,11 @@ read the minimum range. `penetrating` flags particles whose footprint overlaps a
 from __future__ import annotations
 
 import dataclasses as dc
+import math
 
 import numpy as np
 
-from drake_hand.geometry.raycast import cast, ray_box, ray_cylinder
+from drake_hand.geometry.raycast import cast, ray_box, ray_cylinder, ray_upright_cylinders
 from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, planar_radius
 from drake_hand.hand.models import object_half_height
 from drake_hand.hand.plant import make_hand_plant
@@ -69,6 +70,7 @@ class BeamSensorModel:
         self._fk_context = plant.CreateDefaultContext()
         self._beams = BeamGeometry.from_plant(plant, sg, h)
         self._obj_target = object_target(obj.shape)
+        self._bound_radius = _bounding_radius(self._obj_target)
         # Penetration model: pads (module-arc centres on the tips) and the finger link boxes.
         kin = FingertipKinematics.make(scenario)
         self._tip_bodies = [plant.GetBodyByName(f"{s}_tip", h.hand) for s in ("left", "right")]
@@ -89,9 +91,25 @@ class BeamSensorModel:
         self._cyl_idx = np.flatnonzero(kinds == "cylinder")
         self._other_idx = np.flatnonzero((kinds != "box") & (kinds != "cylinder"))
         dims = [t.dims for t in self._beams.targets]
-        self._box_size = np.array([dims[k] for k in self._box_idx]).reshape(-1, 3).T[:, :, None]
+        self._box_half = 0.5 * np.array([dims[k] for k in self._box_idx]).reshape(-1, 1, 3)
         cyl = np.array([dims[k] for k in self._cyl_idx]).reshape(-1, 2)
         self._cyl_r, self._cyl_l = cyl[:, 0:1], cyl[:, 1:2]
+        # Forward kinematics: the bodies that carry a beam, a target or a pad, once each, and
+        # the fixed poses on them.
+        b = self._beams
+        sensor_bodies = [plant.get_body(i) for i in b.sensor_bodies]
+        target_bodies = [plant.get_body(i) for i in b.target_bodies]
+        self._fk_bodies = list({body.index(): body for body in
+                                sensor_bodies + target_bodies + self._tip_bodies}.values())
+        slot = {body.index(): i for i, body in enumerate(self._fk_bodies)}
+        self._sensor_slot = np.array([slot[x.index()] for x in sensor_bodies], int)
+        self._target_slot = np.array([slot[x.index()] for x in target_bodies], int)
+        self._tip_slot = np.array([slot[x.index()] for x in self._tip_bodies], int)
+        self._p_BS = np.array([X.translation() for X in b.X_BS]).reshape(-1, 3)
+        self._z_BS = np.array([X.rotation().matrix()[:, 2] for X in b.X_BS]).reshape(-1, 3)
+        self._R_BG = np.array([X.rotation().matrix() for X in b.X_BG]).reshape(-1, 3, 3)
+        self._p_BG = np.array([X.translation() for X in b.X_BG]).reshape(-1, 3)
+        self._pad_in_tip = np.asarray(self._pad_in_tip, float).reshape(-1, 3)
         # (K, 8) True where target k is the beam's own fingertip (ignored, as in the sensor).
         self._excluded = groups[:, None] == self._beams.sensor_groups[None, :]
 
@@ -101,23 +119,34 @@ class BeamSensorModel:
         q = p.GetPositions(ctx)
         q[self._h.joint_q_index] = q6
         p.SetPositions(ctx, q)
-        o, d = self._beams.rays_from_plant(p, ctx)
-        R, pos = self._beams.target_poses_from_plant(p, ctx)
+        # One pose per body (the geometry shares a few bodies), composed in numpy.
+        R_WB = np.empty((len(self._fk_bodies), 3, 3))
+        p_WB = np.empty((len(self._fk_bodies), 3))
+        for i, body in enumerate(self._fk_bodies):
+            X = p.EvalBodyPoseInWorld(ctx, body)
+            R_WB[i] = X.rotation().matrix()
+            p_WB[i] = X.translation()
+        Rs, ps = R_WB[self._sensor_slot], p_WB[self._sensor_slot]
+        o = np.einsum("kij,kj->ki", Rs, self._p_BS) + ps
+        d = np.einsum("kij,kj->ki", Rs, self._z_BS)
+        Rt, pt = R_WB[self._target_slot], p_WB[self._target_slot]
+        R = np.einsum("kij,kjl->kil", Rt, self._R_BG)
+        pos = np.einsum("kij,kj->ki", Rt, self._p_BG) + pt
+        Rp, pp = R_WB[self._tip_slot], p_WB[self._tip_slot]
+        pads = (np.einsum("kij,kj->ki", Rp, self._pad_in_tip) + pp)[:, :2]
         if self._use_cone:
             t_hand, _ = cast_beams(o, d, self._beams.targets, R, pos, self._beams.sensor_groups,
                                    self._cone, self._cone_rays)
         else:
             t_hand = self._cast_hand(o, d, R, pos)
-        pads = np.array([(p.EvalBodyPoseInWorld(ctx, body) @ c_tip)[:2]
-                         for body, c_tip in zip(self._tip_bodies, self._pad_in_tip)])
         return HandView(o, d, t_hand, R, pos, pads)
 
     def _cast_hand(self, o, d, R, pos) -> np.ndarray:
         """Nearest hand/table hit (8,) [m]: `cast`'s result, batched by primitive kind."""
         t = np.full((len(self._beams.targets), o.shape[0]), np.inf)
         if len(self._box_idx):
-            b = self._box_idx
-            t[b] = ray_box(o[None], d[None], R[b][:, None], pos[b][:, None], self._box_size)
+            t[self._box_idx] = self._cast_hand_boxes(o, d, R[self._box_idx],
+                                                     pos[self._box_idx])
         if len(self._cyl_idx):
             c = self._cyl_idx
             t[c] = ray_cylinder(o[None], d[None], R[c][:, None], pos[c][:, None],
@@ -127,9 +156,78 @@ class BeamSensorModel:
         t[self._excluded] = np.inf
         return t.min(axis=0)
 
-    def expected_readings(self, particles, view: HandView) -> np.ndarray:
-        """z* (N, 8) [mm] for particles (N, D), as the VL6180X would report them (no noise)."""
+    def _cast_hand_boxes(self, o, d, R, pos) -> np.ndarray:
+        """First hits (K, 8) [m] of the beams with the hand's K boxes (`ray_box`'s slab method,
+        all boxes and axes at once in the boxes' frames)."""
+        o_box = np.einsum("kji,kmj->kmi", R, o[None] - pos[:, None])  # (K, 8, 3) in box frames
+        d_box = np.einsum("kji,mj->kmi", R, d)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / d_box
+            ta = (-self._box_half - o_box) * inv
+            tb = (self._box_half - o_box) * inv
+            t_in = np.minimum(ta, tb).max(axis=2)
+            t_out = np.maximum(ta, tb).min(axis=2)
+        np.maximum(t_in, 0.0, out=t_in)
+        t_in[~(t_in <= t_out)] = np.inf  # NaN-safe: NaN bounds read as a miss
+        return t_in
+
+    def expected_readings(self, particles, view: HandView, with_object_mask: bool = False):
+        """z* (N, 8) [mm] for particles (N, D), as the VL6180X would report them (no noise).
+
+        With `with_object_mask`, also returns (z_hand (8,), on_object (N, 8) bool): the reading
+        of each beam when it does not end on the object (the same for every particle), and
+        where it does end on the object within the no-target distance. Beams that no particle's
+        bounding sphere can reach are not cast at all (exact: they would miss).
+        """
         o, d, t_hand = view.origins, view.directions, view.hand_hit
+        n = particles.shape[0]
+        z_hand = self._readings_mm(t_hand.copy())
+        if self._use_cone:  # the cone spreads the beam: no culling, every beam is cast
+            cols = np.arange(o.shape[0])
+        else:
+            cols = self._reachable_beams(particles, o, d)
+        # Beam-major (8, N) storage, returned as (N, 8) views: sums over beams stay cheap.
+        t = np.empty((o.shape[0], n))
+        t[:] = t_hand[:, None]
+        on_object = np.zeros((o.shape[0], n), bool)
+        if cols.size:
+            t_obj = self._cast_object(particles, o[cols], d[cols]).T  # (m, N)
+            near = t_obj < t_hand[cols, None]
+            t[cols] = np.where(near, t_obj, t_hand[cols, None])
+            on_object[cols] = near & (t_obj * 1000.0 <= self._no_target_beyond)
+        t, on_object = t.T, on_object.T
+        z = self._readings_mm(t)
+        if with_object_mask:
+            return z, (z_hand, on_object)
+        return z
+
+    def _readings_mm(self, t) -> np.ndarray:
+        """Distances t [m] (modified) -> device readings [mm]: far or none -> z_max, near ->
+        the minimum range."""
+        z = np.multiply(t, 1000.0, out=t)
+        z[~(z <= self._no_target_beyond)] = self._z_max
+        np.maximum(z, self._min_range, out=z)
+        return z
+
+    def _reachable_beams(self, particles, o, d) -> np.ndarray:
+        """Indices of the beams whose half-line passes within the object's bounding sphere of
+        some particle: the cloud's bounding circle (centre c, radius rho) widens the sphere."""
+        x, y = particles[:, 0], particles[:, 1]
+        lo, hi = (x.min(), y.min()), (x.max(), y.max())  # columns: axis reductions are slow
+        cx, cy, cz = 0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), self._z_obj
+        reach = self._bound_radius + 0.5 * math.hypot(hi[0] - lo[0], hi[1] - lo[1]) + 1e-6
+        keep = []
+        # Eight rays: plain floats are cheaper than array calls here.
+        for j, (oj, dj) in enumerate(zip(o.tolist(), d.tolist())):
+            wx, wy, wz = cx - oj[0], cy - oj[1], cz - oj[2]
+            s = max(wx * dj[0] + wy * dj[1] + wz * dj[2], 0.0)
+            ex, ey, ez = wx - s * dj[0], wy - s * dj[1], wz - s * dj[2]
+            if ex * ex + ey * ey + ez * ez <= reach * reach:
+                keep.append(j)
+        return np.array(keep, int)
+
+    def _cast_object(self, particles, o, d) -> np.ndarray:
+        """Object hits (N, m) [m] (inf: miss) of beams (o, d) (m, 3) at every particle pose."""
         n = particles.shape[0]
         p = np.empty((n, 1, 3))
         p[:, 0, 0] = particles[:, 0]
@@ -146,36 +244,56 @@ class BeamSensorModel:
             R[:, 0, 2, 2] = 1.0
         else:  # rotationally symmetric about z: yaw does not change the hits
             R = np.eye(3)[None, None]
+        if self._obj_target.kind == "cylinder" and not self._use_cone:  # upright: fast path
+            return ray_upright_cylinders(o, d, particles[:, 0], particles[:, 1], self._z_obj,
+                                         *self._obj_target.dims)
         if self._use_cone:  # the sensor's conic field of view: nearest hit of the cone's rays
             t, _ = cast_beams(o[None], d[None], [self._obj_target], [R[..., None, :, :]],
                               [p[..., None, :]], np.full(o.shape[0], -999), self._cone,
                               self._cone_rays)
-        else:
-            t = cast(o[None], d[None], [self._obj_target], [R], [p])
-        np.minimum(t, t_hand, out=t)
-        z = t * 1000.0
-        z[~(z <= self._no_target_beyond)] = self._z_max
-        np.maximum(z, self._min_range, out=z)
-        return z
+            return t
+        return cast(o[None], d[None], [self._obj_target], [R], [p])
 
     def penetrating(self, particles, view: HandView) -> np.ndarray:
         """(N,) bool: the particle's footprint overlaps a pad or finger link (planar check)."""
-        xy = particles[:, :2]
+        x = np.ascontiguousarray(particles[:, 0])
+        y = np.ascontiguousarray(particles[:, 1])
         tol = PENETRATION_TOLERANCE
-        bad = np.zeros(xy.shape[0], bool)
-        R, pos = view.target_rotations, view.target_positions
+        bad = np.zeros(x.shape[0], bool)
         r_pad = self._radius + PAD_RADIUS - tol
         for c in view.pad_centers:
-            dx = xy[:, 0] - c[0]
-            dy = xy[:, 1] - c[1]
+            dx = x - c[0]
+            dy = y - c[1]
             bad |= dx * dx + dy * dy < r_pad * r_pad
         r_link = self._radius - tol
-        if r_link > 0:
-            for k, half in zip(self._link_idx, self._link_half):
-                Rk = R[k][:2, :2]
-                w = xy - pos[k][:2]
-                u = np.abs(w @ Rk)  # coordinates in the box frame
-                ex = np.maximum(u[:, 0] - half[0], 0.0)
-                ey = np.maximum(u[:, 1] - half[1], 0.0)
-                bad |= ex * ex + ey * ey < r_link * r_link
+        if r_link > 0 and len(self._link_idx):
+            k = self._link_idx
+            R = view.target_rotations[k]
+            pos = view.target_positions[k]
+            # (L, N): the particles' coordinates in each link's box frame, beyond its half size.
+            wx = x[None] - pos[:, 0:1]
+            wy = y[None] - pos[:, 1:2]
+            ex = np.abs(wx * R[:, 0, 0:1] + wy * R[:, 1, 0:1])
+            ey = np.abs(wx * R[:, 0, 1:2] + wy * R[:, 1, 1:2])
+            ex -= self._link_half[:, 0:1]
+            ey -= self._link_half[:, 1:2]
+            np.maximum(ex, 0.0, out=ex)
+            np.maximum(ey, 0.0, out=ey)
+            ex *= ex
+            ey *= ey
+            ex += ey
+            bad |= (ex < r_link * r_link).any(axis=0)
         return bad
+
+def _bounding_radius(target) -> float:
+    """Radius [m] of a sphere about the shape's centre that contains it."""
+    dims = np.asarray(target.dims, float)
+    if target.kind == "sphere":
+        return float(dims[0])
+    if target.kind == "cylinder":
+        return float(np.hypot(dims[0], 0.5 * dims[1]))
+    if target.kind == "capsule":
+        return float(dims[0] + 0.5 * dims[1])
+    if target.kind == "box":
+        return float(0.5 * np.linalg.norm(dims))
+    return float("inf")  # halfspace: unbounded

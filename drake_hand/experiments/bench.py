@@ -4,11 +4,15 @@ fidelity against the station (`bench_mppi`). Each returns the dict that the CLI 
 
 `bench_pf`'s measurements are generated with the same ray caster and VL6180X model as the
 station's ToF system (`GraspData`), at the preset grasp with the object at its initial pose; the
-hand makes a small periodic motion so that the motion model really simulates.
+hand makes a small periodic motion so that the motion model really simulates. Each step is
+also timed with the dense kernels the filter had before its speed-ups
+(`experiments/pf_reference.py`), interleaved in the same run, so the speed-up is a ratio that a
+shared machine's load affects equally.
 """
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -17,6 +21,7 @@ from drake_hand.control.controller import HybridMPPIController
 from drake_hand.control.rollout import BRAKE_CONFIGS, RolloutEngine
 from drake_hand.estimation.particle_filter import ParticleFilterEstimator
 from drake_hand.experiments.machine import machine_info
+from drake_hand.experiments.pf_reference import sensor_update_dense
 from drake_hand.experiments.wiring import held_station, mid_task_state
 from drake_hand.hand.grasp import preset_grasp
 from drake_hand.hand.plant import make_hand_plant, object_pose
@@ -75,22 +80,33 @@ def bench_pf(scenario, particles: int = 1000, steps: int = 300, echo=print) -> d
     zs = [data.readings(q, pose, rng) for q in qs]
     s = est.initial_state()
     s = est.step(s, qs[0], zs[0])
-    sensor_ms, step_ms, motion_ms = [], [], []
+    sensor_ms, step_ms, motion_ms, ref_ms, ref_step_ms, dev = [], [], [], [], [], []
+    load_before = os.getloadavg()
     for k in range(1, steps + 1):
-        rng_k = np.random.default_rng([1, k])
         t0 = time.perf_counter()
-        est.sensor_update(s, qs[k], zs[k], rng_k)
+        fast = est.sensor_update(s, qs[k], zs[k], np.random.default_rng([1, k]))
         t1 = time.perf_counter()
         s_new = est.step(s, qs[k], zs[k])
         t2 = time.perf_counter()
         est._motion.displacement(qs[k - 1], qs[k], s.mean, est.period)
         t3 = time.perf_counter()
+        # The dense kernels of before the speed-ups, interleaved (same state, same stream).
+        old = sensor_update_dense(est, s, qs[k], zs[k], np.random.default_rng([1, k]))
+        t4 = time.perf_counter()
+        moved, _ = est.predict(s, qs[k], np.random.default_rng([est._cfg.seed, s.step + 1]))
+        sensor_update_dense(est, s, qs[k], zs[k], np.random.default_rng([1, k]), particles=moved)
+        t5 = time.perf_counter()
+        dev.append(max(float(np.max(np.abs(fast.particles - old.particles))),
+                       float(np.max(np.abs(fast.mean - old.mean)))))
         s = s_new
         sensor_ms.append((t1 - t0) * 1e3)
         step_ms.append((t2 - t1) * 1e3)
         motion_ms.append((t3 - t2) * 1e3)
+        ref_ms.append((t4 - t3) * 1e3)
+        ref_step_ms.append((t5 - t4) * 1e3)
     err = float(np.linalg.norm(s.mean[:2] - pose[:2]) * 1e3)
     sens, full, mot = _stats(sensor_ms), _stats(step_ms), _stats(motion_ms)
+    ref, ref_full = _stats(ref_ms), _stats(ref_step_ms)
     out = {
         "particles": int(particles), "steps": int(steps),
         "sensor_update_ms_median": sens["median"], "sensor_update_ms_p95": sens["p95"],
@@ -98,11 +114,20 @@ def bench_pf(scenario, particles: int = 1000, steps: int = 300, echo=print) -> d
         "motion_model_ms_median": mot["median"], "motion_model_ms_p95": mot["p95"],
         "rate_hz_median": 1e3 / full["median"],
         "final_error_mm": err, "resamples": int(s.resamples),
+        "reference_sensor_update_ms_median": ref["median"],
+        "reference_step_ms_median": ref_full["median"],
+        "sensor_update_speedup": ref["median"] / sens["median"],
+        "step_speedup": ref_full["median"] / full["median"],
+        "max_deviation_from_reference": float(max(dev)),
+        "load_average_1min": [float(load_before[0]), float(os.getloadavg()[0])],
     }
     echo(f"{particles:6d} particles: sensor update + resample {sens['median']:.3f} ms median "
          f"({sens['p95']:.3f} p95), full step {full['median']:.3f} ms ({full['p95']:.3f} p95; "
          f"motion model {mot['median']:.3f} ms) -> {out['rate_hz_median']:.0f} Hz; "
-         f"final error {err:.2f} mm")
+         f"final error {err:.2f} mm; vs the dense reference (same run): sensor update "
+         f"x{out['sensor_update_speedup']:.2f}, full step x{out['step_speedup']:.2f} "
+         f"(max deviation {out['max_deviation_from_reference']:.1e}; load "
+         f"{load_before[0]:.2f})")
     return out
 
 

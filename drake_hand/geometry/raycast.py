@@ -32,6 +32,7 @@ __all__ = [
     "ray_cylinder",
     "ray_halfspace",
     "ray_sphere",
+    "ray_upright_cylinders",
     "shape_to_target",
 ]
 
@@ -171,6 +172,48 @@ def ray_cylinder(o, d, R_WG, p_WG, radius: float, length: float) -> np.ndarray:
     with np.errstate(**_ERR):
         t0, t1 = _cylinder_interval(_comps(o), _comps(d), R_WG, _comps(p_WG), radius, length)
         return _first_hit(t0, t1, inplace=True)
+
+
+def ray_upright_cylinders(o, d, x, y, z, radius: float, length: float) -> np.ndarray:
+    """First-hit distances (N, M) [m] of M rays (o, d (M, 3), W) with N solid cylinders whose
+    axes are parallel to W's z, centred at (x[i], y[i], z) (x, y (N,), z a scalar).
+
+    `ray_cylinder`'s arithmetic with R_WG = I (equal to it up to round-off), with what depends
+    on the ray alone computed once per ray. The particle filter's hot path: the result is a
+    transposed view of an (M, N) array, so reductions over the rays are cheap."""
+    o = _arr(o)
+    d = _arr(d)
+    with np.errstate(**_ERR):
+        w2 = o[:, 2] - z  # (M,): the axial offset, the same for every cylinder
+        d0, d1, da = d[:, 0:1], d[:, 1:2], d[:, 2]
+        qa = np.maximum(1.0 - da * da, 1e-300)[:, None]
+        inv = 1.0 / qa
+        h = 0.5 * length
+        inv_z = 1.0 / da
+        ta = (-h - w2) * inv_z
+        tb = (h - w2) * inv_z
+        lo_ax, hi_ax = np.minimum(ta, tb)[:, None], np.maximum(ta, tb)[:, None]
+        w0 = np.subtract(o[:, 0:1], _arr(x)[None])  # (M, N)
+        w1 = np.subtract(o[:, 1:2], _arr(y)[None])
+        tmp = np.empty_like(w0)
+        # Radial part |w_xy + t d_xy|^2 <= r^2: qa t^2 + 2 qb t + qc <= 0.
+        qb = np.multiply(w0, d0)
+        qb += np.multiply(w1, d1, out=tmp)
+        qc = np.multiply(w0, w0, out=w0)
+        qc += np.multiply(w1, w1, out=tmp)
+        qc -= radius * radius
+        sq = np.multiply(qb, qb, out=w1)
+        sq *= 1.0 + _TANGENT_RTOL
+        sq -= np.multiply(qa, qc, out=tmp)
+        np.sqrt(sq, out=sq)
+        r0 = np.negative(qb, out=tmp)
+        r0 -= sq
+        r0 *= inv
+        r1 = np.subtract(sq, qb, out=qc)
+        r1 *= inv
+        np.maximum(r0, lo_ax, out=r0)
+        np.minimum(r1, hi_ax, out=r1)
+        return _first_hit(r0, r1, inplace=True).T
 
 
 def ray_box(o, d, R_WG, p_WG, size_xyz) -> np.ndarray:
