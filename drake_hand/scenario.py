@@ -158,6 +158,15 @@ class EstimatorConfig:
     # takes the MPPI's predicted displacement for its chosen plan, which its coarse rollouts
     # overestimate where friction holds the object (a 4 mm bias in stalls, docs/hand_design.md).
     motion_model: str = "replay"
+    # Beyond the paper, a mixture that can say "it did not move": at an update that moves the
+    # object, a share of the particles stays put (the object held by friction) and the rest
+    # takes the displacement. "none" (the paper's): every particle moves; "fixed": a share
+    # `stay_share` stays; "adaptive": the share becomes the posterior weight of the particles
+    # that stayed (how well "it did not move" explained the readings), within
+    # `stay_share_bounds`.
+    motion_mixture: str = "none"
+    stay_share: float = 0.5
+    stay_share_bounds: list[float] = dc.field(default_factory=lambda: [0.1, 0.9])
     resample_ess_fraction: float = 0.5
     reject_penetrating: bool = True
     fiducial_noise_std: float = 0.0005
@@ -345,6 +354,12 @@ def validate(s: Scenario) -> None:
     _one_of("estimator.sensing", e.sensing, ("proximity", "tactile", "fiducial"))
     _one_of("estimator.motion_model", e.motion_model, ("replay", "controller"))
     _one_of("estimator.state", e.state, ("xy", "xytheta"))
+    _one_of("estimator.motion_mixture", e.motion_mixture, ("none", "fixed", "adaptive"))
+    _length("estimator.stay_share_bounds", e.stay_share_bounds, 2)
+    lo, hi = e.stay_share_bounds
+    if not 0 <= lo <= e.stay_share <= hi <= 1:
+        raise ScenarioError(f"estimator.stay_share_bounds {e.stay_share_bounds} must hold "
+                            f"estimator.stay_share {e.stay_share} within [0, 1]")
     if e.num_particles < 1:
         raise ScenarioError(f"estimator.num_particles must be >= 1, got {e.num_particles}")
     _positive("estimator.sigma_mm", e.sigma_mm)

@@ -9,7 +9,9 @@ State x = (x, y) of the object's axis in W [m] (`estimator.state: xy`, the paper
    the `predicted_object_displacement` input (2, m per control period, e.g. the MPPI's) scaled to
    the update period when that port is connected, otherwise `ObjectMotionModel` (motion_model.py)
    replays the measured joint motion since the last update in a hand + object plant, started at
-   the current estimate.
+   the current estimate. Beyond the paper (`estimator.motion_mixture`), a share of the particles
+   stays put instead ("the object did not move": held by friction while the fingers work),
+   fixed or adapted to the posterior weight of the particles that stayed.
 2. sensor model (exactly the paper's, `pf_core.beam_log_likelihood`): z*_ij from the hand's
    forward kinematics at the MEASURED joints (a private hand + table plant), the object's shape
    cast at every particle pose (one vectorized call, particles x beams) with the one ray caster
@@ -81,6 +83,11 @@ class PFState:
     penetrating: int = 0  # particles zeroed by the penetration check at the last update
     ess: float = 0.0
     last_displacement: np.ndarray = dc.field(default_factory=lambda: np.zeros(3))
+    # Mixture motion model (estimator.motion_mixture): the share of particles that stays put
+    # at an update that moves the object, and the posterior weight of those that stayed at the
+    # last such update (NaN before one).
+    stay_share: float = 0.0
+    stay_weight: float = float("nan")
 
 
 class ParticleFilterEstimator(LeafSystem):
@@ -90,7 +97,9 @@ class ParticleFilterEstimator(LeafSystem):
     `predicted_object_displacement` (2, m per control period; optional), `object_pose_true`
     (3: x, y, theta; read only in fiducial mode).
     Outputs: `object_pose_estimated` (3), `object_pose_covariance` (9, row-major 3x3),
-    `particles` (abstract (N, D) array), `rejected_readings` (1), `effective_sample_size` (1).
+    `particles` (abstract (N, D) array), `rejected_readings` (1), `effective_sample_size` (1,
+    at the last update, before resampling), `beams_on_object` (1: beams whose expected reading
+    at the estimate ends on the object, see `beams_on_object`).
     """
 
     def __init__(self, scenario: Scenario, *, motion_model=None, roughening_std=None,
@@ -121,6 +130,9 @@ class ParticleFilterEstimator(LeafSystem):
             cfg.cone_half_angle_deg if cone_half_angle_deg is None else cone_half_angle_deg,
             cfg.cone_rays if cone_rays is None else cone_rays)
 
+        self._mixture = cfg.motion_mixture
+        self._initial_stay_share = 0.0 if self._mixture == "none" else float(cfg.stay_share)
+        self._stay_bounds = tuple(float(v) for v in cfg.stay_share_bounds)
         self._motion = motion_model
         if self._motion is None and self.mode != "fiducial":
             self._motion = ObjectMotionModel(scenario)
@@ -143,6 +155,8 @@ class ParticleFilterEstimator(LeafSystem):
                                      prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("effective_sample_size", 1, self._calc_ess,
                                      prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("beams_on_object", 1, self._calc_beams_on_object,
+                                     prerequisites_of_calc=ticket)
         self.DeclareInitializationUnrestrictedUpdateEvent(self._on_init)
         self.DeclarePeriodicUnrestrictedUpdateEvent(self.period, update_offset, self._on_update)
 
@@ -158,6 +172,7 @@ class ParticleFilterEstimator(LeafSystem):
         kw = {} if base is None else dict(step=base.step, rejected=base.rejected,
                                            resamples=base.resamples, q_prev=base.q_prev)
         kw.setdefault("q_prev", np.full(NUM_JOINTS, np.nan))
+        kw["stay_share"] = (self._initial_stay_share if base is None else base.stay_share)
         return PFState(particles=particles, log_w=log_w, mean=mean, cov=cov, reinits=reinits,
                        ess=float(self.N), **kw)
 
@@ -168,8 +183,13 @@ class ParticleFilterEstimator(LeafSystem):
         c3[: self.D, : self.D] = cov
         return m3, c3
 
-    def sensor_update(self, s: PFState, q6, z_raw, rng, *, particles=None, log_w=None):
-        """Weights from the readings, penetration check, resampling. Returns a new PFState."""
+    def sensor_update(self, s: PFState, q6, z_raw, rng, *, particles=None, log_w=None,
+                      stayed=None):
+        """Weights from the readings, penetration check, resampling. Returns a new PFState.
+
+        `stayed` (N,) bool: the particles that the mixture motion model left in place (see
+        `predict`); with `motion_mixture: adaptive` the stay share becomes their posterior
+        weight."""
         cfg = self._cfg
         particles = s.particles if particles is None else particles
         log_w = s.log_w if log_w is None else log_w
@@ -211,6 +231,11 @@ class ParticleFilterEstimator(LeafSystem):
         w /= w.sum()
         ess = effective_sample_size(w)
         mean, cov = self._moments(particles, w)
+        if stayed is not None:
+            counters["stay_weight"] = float(w[stayed].sum())
+            if self._mixture == "adaptive":
+                counters["stay_share"] = float(np.clip(counters["stay_weight"],
+                                                       *self._stay_bounds))
         resamples = s.resamples
         if ess < cfg.resample_ess_fraction * self.N:
             idx = systematic_resample(w, rng)
@@ -226,7 +251,10 @@ class ParticleFilterEstimator(LeafSystem):
                           resamples=resamples, **counters)
 
     def predict(self, s: PFState, q6, rng, displacement=None):
-        """Motion model: returns (particles moved by the displacement + noise, displacement)."""
+        """Motion model: returns (particles moved by the displacement + noise, displacement,
+        stayed). With a mixture (`estimator.motion_mixture` not "none") and a non-zero
+        displacement, each particle stays put with probability `s.stay_share` (`stayed`, (N,)
+        bool; None otherwise); the noise applies to all."""
         q6 = np.asarray(q6, float)
         if displacement is None:
             if self._motion is not None and np.all(np.isfinite(s.q_prev)):
@@ -238,15 +266,19 @@ class ParticleFilterEstimator(LeafSystem):
         if not np.all(np.isfinite(disp)):
             disp[:] = 0.0
         particles = s.particles + disp[: self.D] + rng.normal(size=s.particles.shape) * self._motion_std
+        stayed = None
+        if self._mixture != "none" and np.any(disp != 0.0):
+            stayed = rng.random(self.N) < s.stay_share
+            particles[stayed] -= disp[: self.D]
         if self.D == 3:
             particles[:, 2] = (particles[:, 2] + np.pi) % (2 * np.pi) - np.pi
-        return particles, disp
+        return particles, disp, stayed
 
     def step(self, s: PFState, q6, z_raw, displacement=None) -> PFState:
         """One full filter update (motion + sensor + resampling)."""
         rng = np.random.default_rng([self._cfg.seed, s.step + 1])
-        particles, disp = self.predict(s, q6, rng, displacement)
-        out = self.sensor_update(s, q6, z_raw, rng, particles=particles)
+        particles, disp, stayed = self.predict(s, q6, rng, displacement)
+        out = self.sensor_update(s, q6, z_raw, rng, particles=particles, stayed=stayed)
         return dc.replace(out, step=s.step + 1, last_displacement=disp)
 
     def fiducial_step(self, s: PFState, pose_true) -> PFState:
@@ -301,6 +333,20 @@ class ParticleFilterEstimator(LeafSystem):
 
     def _calc_ess(self, context, output: BasicVector):
         output.SetFromVector([self.get_state(context).ess])
+
+    def _calc_beams_on_object(self, context, output: BasicVector):
+        output.SetFromVector([float(self.beams_on_object(self.get_state(context)))])
+
+    def beams_on_object(self, s: PFState) -> int:
+        """How many of the eight beams would end on the object if it were at the estimate
+        (at the joints of the last update, within the module's no-target distance); -1 before
+        the first update and in fiducial mode (no joints)."""
+        if self.mode == "fiducial" or not np.all(np.isfinite(s.q_prev)):
+            return -1
+        view = self._sensor.hand_view(s.q_prev)
+        _, (_, on) = self._sensor.expected_readings(s.mean[None, : self.D], view,
+                                                    with_object_mask=True)
+        return int(np.count_nonzero(on))
 
 
 def make_estimator(scenario: Scenario, **kwargs) -> ParticleFilterEstimator:

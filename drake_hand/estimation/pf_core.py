@@ -57,6 +57,8 @@ def beam_log_likelihood(
         raise ValueError(f"z_exp {z_exp.shape} does not match z_meas {z_meas.shape}")
     if shared is not None:
         z_common, distinct = np.asarray(shared[0], float), np.asarray(shared[1], bool)
+    # A beam mask leaves the (N, M) array with beam-major strides (numpy's boolean indexing).
+    rows = valid_mask is None and z_exp.flags.c_contiguous
     if valid_mask is not None:
         valid_mask = np.asarray(valid_mask, dtype=bool)
         z_meas = z_meas[valid_mask]
@@ -70,13 +72,13 @@ def beam_log_likelihood(
     z_col = z_meas.reshape((-1,) + (1,) * (z_exp.ndim - 1))
     z_t = np.moveaxis(z_exp, -1, 0)
     if shared is None:
-        return np.sum(_beam_log_terms(z_col, z_t, sigma, w1, w2, z_max), axis=0)
+        return _sum_over_beams(_beam_log_terms(z_col, z_t, sigma, w1, w2, z_max), rows)
     # Beams on which some particle sees something else than the common reading are evaluated
     # per particle, the others once.
     distinct_t = np.moveaxis(distinct, -1, 0)
     per_particle = distinct_t.reshape(distinct_t.shape[0], -1).any(axis=1)
     if per_particle.all():
-        return np.sum(_beam_log_terms(z_col, z_t, sigma, w1, w2, z_max), axis=0)
+        return _sum_over_beams(_beam_log_terms(z_col, z_t, sigma, w1, w2, z_max), rows)
     terms = np.empty(z_t.shape)
     common = ~per_particle
     terms[common] = _beam_log_terms(z_col[common], z_common[common].reshape(z_col[common].shape),
@@ -84,7 +86,7 @@ def beam_log_likelihood(
     if per_particle.any():
         terms[per_particle] = _beam_log_terms(z_col[per_particle], z_t[per_particle], sigma, w1,
                                               w2, z_max)
-    return np.sum(terms, axis=0)
+    return _sum_over_beams(terms, rows)
 
 
 # Phi(x) rounds to exactly 1.0 for x >= _NDTR_ONE, and Phi(x) for x <= -_NDTR_ONE is below half
@@ -97,43 +99,68 @@ assert ndtr(_NDTR_ONE) == 1.0 and ndtr(-_NDTR_ONE) < 0.25 * np.spacing(0.5)
 def _beam_log_terms(z_meas, z_exp, sigma, w1, w2, z_max) -> np.ndarray:
     """log(eta (w1 N(z; z*, sigma^2) + w2 / z_max)) elementwise (z_meas broadcast on z_exp).
 
-    Written for few passes over the (particles x beams) arrays: the mixture as
-    log U + log1p(exp(log N - log U)) (the Gaussian's log-density minus the uniform's is at
-    most log(w1 z_max / (w2 sigma sqrt(2 pi))), far from overflow), and Phi evaluated only
-    where it is not exactly 1 (or 0) in double precision."""
-    c_gauss = np.log(w1) - np.log(sigma) - _LOG_SQRT_2PI
-    d = np.subtract(z_meas, z_exp)
-    d *= d
-    if w2 > 0.0:
-        log_unif = np.log(w2 / z_max)
-        d *= -0.5 / (sigma * sigma)
-        d += c_gauss - log_unif
-        np.exp(d, out=d)
-        np.log1p(d, out=d)
-        d += log_unif
-    else:
-        d *= -0.5 / (sigma * sigma)
-        d += c_gauss
-    log_mix = d
+    The formula of the module's first version, operation for operation (the same numbers to
+    the last bit), with fewer temporaries, and Phi evaluated only where it is not exactly 1
+    (or negligible) in double precision."""
+    inv_s = 1.0 / sigma
+    r = np.subtract(z_meas, z_exp)
+    r *= inv_s
+    g = np.multiply(0.5, r)
+    g *= r
+    log_gauss = np.subtract(np.log(w1) - np.log(sigma) - _LOG_SQRT_2PI, g, out=g)
+    log_unif = np.log(w2 / z_max) if w2 > 0.0 else -np.inf
+    if log_unif == -np.inf:
+        log_mix = log_gauss
+    else:  # log(exp(a) + exp(b)) = max(a, b) + log1p(exp(-|a - b|))
+        m = np.maximum(log_gauss, log_unif)
+        e = np.subtract(log_gauss, log_unif, out=r)
+        np.abs(e, out=e)
+        np.negative(e, out=e)
+        np.exp(e, out=e)
+        np.log1p(e, out=e)
+        e += m
+        log_mix = e
     # eta's Gaussian mass over [0, z_max]: Phi((z_max - z*)/sigma) - Phi(-z*/sigma).
     z_exp = np.asarray(z_exp, float)
-    near_max = z_exp > z_max - _NDTR_ONE * sigma
-    near_zero = z_exp < _NDTR_ONE * sigma
     if np.any(z_exp > z_max):  # not from the filter (it reports at most z_max)
-        mass = ndtr((z_max - z_exp) / sigma)
+        mass = ndtr((z_max - z_exp) * inv_s) - ndtr(-z_exp * inv_s)
     else:
         mass = np.ones(z_exp.shape)
+        near_max = z_exp > z_max - _NDTR_ONE * sigma
         if near_max.any():
-            mass[near_max] = ndtr((z_max - z_exp[near_max]) / sigma)
-    if near_zero.all():
-        mass -= ndtr(z_exp / -sigma)
-    elif near_zero.any():
-        mass[near_zero] -= ndtr(z_exp[near_zero] / -sigma)
+            mass[near_max] = ndtr((z_max - z_exp[near_max]) * inv_s)
+        near_zero = z_exp < _NDTR_ONE * sigma
+        if near_zero.all():
+            mass -= ndtr(-z_exp * inv_s)
+        elif near_zero.any():
+            mass[near_zero] -= ndtr(-z_exp[near_zero] * inv_s)
     mass *= w1
     mass += w2
     np.log(mass, out=mass)
     log_mix -= mass
     return log_mix
+
+
+def _sum_over_beams(terms, rows_contiguous: bool) -> np.ndarray:
+    """terms (M, ...) summed over M in the order of the first version's np.sum(axis=-1), so the
+    result is the same to the last bit: numpy adds a contiguous row of M pairwise (a tree for
+    8, in sequence below 8); a row with strides (after a beam mask, or a beam-major input)
+    in sequence."""
+    m = terms.shape[0]
+    if not rows_contiguous:
+        out = terms[0].copy()
+        for k in range(1, m):
+            out += terms[k]
+        return out
+    if m == 8:
+        t = terms
+        return ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]))
+    if m < 8:
+        out = terms[0].copy()
+        for k in range(1, m):
+            out += terms[k]
+        return out
+    return np.ascontiguousarray(np.moveaxis(terms, 0, -1)).sum(axis=-1)
 
 
 def validate_readings(z, z_max: float = 255.0):

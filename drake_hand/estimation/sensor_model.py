@@ -94,22 +94,6 @@ class BeamSensorModel:
         self._box_half = 0.5 * np.array([dims[k] for k in self._box_idx]).reshape(-1, 1, 3)
         cyl = np.array([dims[k] for k in self._cyl_idx]).reshape(-1, 2)
         self._cyl_r, self._cyl_l = cyl[:, 0:1], cyl[:, 1:2]
-        # Forward kinematics: the bodies that carry a beam, a target or a pad, once each, and
-        # the fixed poses on them.
-        b = self._beams
-        sensor_bodies = [plant.get_body(i) for i in b.sensor_bodies]
-        target_bodies = [plant.get_body(i) for i in b.target_bodies]
-        self._fk_bodies = list({body.index(): body for body in
-                                sensor_bodies + target_bodies + self._tip_bodies}.values())
-        slot = {body.index(): i for i, body in enumerate(self._fk_bodies)}
-        self._sensor_slot = np.array([slot[x.index()] for x in sensor_bodies], int)
-        self._target_slot = np.array([slot[x.index()] for x in target_bodies], int)
-        self._tip_slot = np.array([slot[x.index()] for x in self._tip_bodies], int)
-        self._p_BS = np.array([X.translation() for X in b.X_BS]).reshape(-1, 3)
-        self._z_BS = np.array([X.rotation().matrix()[:, 2] for X in b.X_BS]).reshape(-1, 3)
-        self._R_BG = np.array([X.rotation().matrix() for X in b.X_BG]).reshape(-1, 3, 3)
-        self._p_BG = np.array([X.translation() for X in b.X_BG]).reshape(-1, 3)
-        self._pad_in_tip = np.asarray(self._pad_in_tip, float).reshape(-1, 3)
         # (K, 8) True where target k is the beam's own fingertip (ignored, as in the sensor).
         self._excluded = groups[:, None] == self._beams.sensor_groups[None, :]
 
@@ -119,21 +103,10 @@ class BeamSensorModel:
         q = p.GetPositions(ctx)
         q[self._h.joint_q_index] = q6
         p.SetPositions(ctx, q)
-        # One pose per body (the geometry shares a few bodies), composed in numpy.
-        R_WB = np.empty((len(self._fk_bodies), 3, 3))
-        p_WB = np.empty((len(self._fk_bodies), 3))
-        for i, body in enumerate(self._fk_bodies):
-            X = p.EvalBodyPoseInWorld(ctx, body)
-            R_WB[i] = X.rotation().matrix()
-            p_WB[i] = X.translation()
-        Rs, ps = R_WB[self._sensor_slot], p_WB[self._sensor_slot]
-        o = np.einsum("kij,kj->ki", Rs, self._p_BS) + ps
-        d = np.einsum("kij,kj->ki", Rs, self._z_BS)
-        Rt, pt = R_WB[self._target_slot], p_WB[self._target_slot]
-        R = np.einsum("kij,kjl->kil", Rt, self._R_BG)
-        pos = np.einsum("kij,kj->ki", Rt, self._p_BG) + pt
-        Rp, pp = R_WB[self._tip_slot], p_WB[self._tip_slot]
-        pads = (np.einsum("kij,kj->ki", Rp, self._pad_in_tip) + pp)[:, :2]
+        o, d = self._beams.rays_from_plant(p, ctx)
+        R, pos = self._beams.target_poses_from_plant(p, ctx)
+        pads = np.array([(p.EvalBodyPoseInWorld(ctx, body) @ c_tip)[:2]
+                         for body, c_tip in zip(self._tip_bodies, self._pad_in_tip)])
         if self._use_cone:
             t_hand, _ = cast_beams(o, d, self._beams.targets, R, pos, self._beams.sensor_groups,
                                    self._cone, self._cone_rays)

@@ -93,7 +93,7 @@ def bench_pf(scenario, particles: int = 1000, steps: int = 300, echo=print) -> d
         # The dense kernels of before the speed-ups, interleaved (same state, same stream).
         old = sensor_update_dense(est, s, qs[k], zs[k], np.random.default_rng([1, k]))
         t4 = time.perf_counter()
-        moved, _ = est.predict(s, qs[k], np.random.default_rng([est._cfg.seed, s.step + 1]))
+        moved, _, _ = est.predict(s, qs[k], np.random.default_rng([est._cfg.seed, s.step + 1]))
         sensor_update_dense(est, s, qs[k], zs[k], np.random.default_rng([1, k]), particles=moved)
         t5 = time.perf_counter()
         dev.append(max(float(np.max(np.abs(fast.particles - old.particles))),

@@ -8,7 +8,10 @@
   still end 7-8 mm from the goal in the plane, which is why the test is on x alone
   (`TaskConfig.success_axis: xy` makes it planar);
 - final goal distance: planar distance (mm) from the ground-truth object to the goal at the end;
-- execution time: from first contact to success (or to the end of a failed trial).
+- execution time: from first contact to success (or to the end of a failed trial);
+- estimate lost: the estimate's planar error stays above 10 mm for more than 2 s after first
+  contact (`lost_episodes`); the summary gives the first such episode's start and the time
+  spent lost in all of them.
 """
 
 from __future__ import annotations
@@ -29,6 +32,10 @@ class TrialSeries:
     phase: list = dc.field(default_factory=list)  # 0 approach, 1 manipulation
     config: list = dc.field(default_factory=list)  # MPPI's brake configuration (0..8), -1 before
     decision_ms: list = dc.field(default_factory=list)  # wall time of MPPI's latest decision
+    # The estimator's diagnostics (append_estimator): effective sample size at its last update,
+    # beams whose expected reading at the estimate ends on the object (-1: not known).
+    ess: list = dc.field(default_factory=list)
+    beams_on_object: list = dc.field(default_factory=list)
 
     def append(self, t, true_xy, est_xy, est_std, phase, config=-1, decision_ms=0.0):
         self.t.append(float(t))
@@ -38,6 +45,10 @@ class TrialSeries:
         self.phase.append(int(phase))
         self.config.append(int(config) if phase else -1)
         self.decision_ms.append(float(decision_ms) if phase else 0.0)
+
+    def append_estimator(self, ess, beams_on_object):
+        self.ess.append(float(ess))
+        self.beams_on_object.append(int(beams_on_object))
 
     def arrays(self):
         return (np.asarray(self.t), np.asarray(self.true_xy).reshape(-1, 2),
@@ -51,6 +62,32 @@ def goal_errors(true_xy, goal_xy, axis: str = "x"):
     return (np.abs(d[..., 0]) if axis == "x" else planar), planar
 
 
+# The estimate is "lost" while its planar error exceeds LOST_ERROR for longer than LOST_AFTER.
+LOST_ERROR = 0.010  # m
+LOST_AFTER = 2.0  # s
+
+
+def lost_episodes(t, err, threshold: float = LOST_ERROR, min_duration: float = LOST_AFTER):
+    """[(start, duration)] (s) of the runs of samples with err > threshold (m) that last longer
+    than min_duration; a run still open at the last sample ends there."""
+    t = np.asarray(t, float)
+    over = np.asarray(err, float) > threshold
+    out = []
+    k = 0
+    while k < len(t):
+        if not over[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < len(t) and over[j + 1]:
+            j += 1
+        end = t[j + 1] if j + 1 < len(t) else t[j]
+        if end - t[k] > min_duration:
+            out.append((float(t[k]), float(end - t[k])))
+        k = j + 1
+    return out
+
+
 def summarize(series: TrialSeries, goal_xy, first_contact_time: float | None,
               success_time: float | None, sensing: str, success_axis: str = "x") -> dict:
     """The metrics of one trial (mm, s), as in the paper's table."""
@@ -61,7 +98,12 @@ def summarize(series: TrialSeries, goal_xy, first_contact_time: float | None,
     horiz, planar = (goal_errors(true_xy[-1], goal_xy, success_axis) if len(t)
                      else (np.nan, np.nan))
     end = success_time if success_time is not None else (t[-1] if len(t) else np.nan)
+    lost = (lost_episodes(t[after], err[after] * 1e-3)
+            if sensing != "fiducial" and after.any() else [])
     return {
+        "estimate_lost": bool(lost),
+        "estimate_lost_at_s": lost[0][0] if lost else None,
+        "estimate_lost_duration_s": float(sum(d for _, d in lost)),
         "success": success_time is not None,
         "avg_pose_error_mm": avg_err,
         "final_goal_distance_mm": float(planar * 1e3),

@@ -57,7 +57,7 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
         port = station.get_output_port(i)
         builder.ExportOutput(port, port.get_name())
     for name in ("object_pose_estimated", "object_pose_covariance", "particles",
-                 "rejected_readings"):
+                 "rejected_readings", "effective_sample_size", "beams_on_object"):
         builder.ExportOutput(estimator.GetOutputPort(name), f"estimator.{name}")
     for name in ("diagnostics", "motor_position_command", "brake_command"):
         builder.ExportOutput(controller.GetOutputPort(name), f"controller.{name}")
@@ -77,7 +77,8 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     root = sim.context
     ports = {name: parts.diagram.GetOutputPort(name) for name in (
         "sim.object_pose", "estimator.object_pose_estimated",
-        "estimator.object_pose_covariance", "controller.diagnostics")}
+        "estimator.object_pose_covariance", "controller.diagnostics",
+        "estimator.effective_sample_size", "estimator.beams_on_object")}
     goal = np.asarray(scenario.object.goal_xy)
     task = scenario.task
     series = TrialSeries()
@@ -103,6 +104,8 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
             first_contact = float(diag.t_contact)
         series.append(t, truth[:2], est[:2], np.sqrt(np.maximum(np.diag(cov)[:2], 0)),
                       phase == PHASE_MPPI, diag.config, diag.decision_ms)
+        series.append_estimator(ports["estimator.effective_sample_size"].Eval(root)[0],
+                                ports["estimator.beams_on_object"].Eval(root)[0])
         horiz, planar = goal_errors(truth[:2], goal, task.success_axis)
         err_mm = np.linalg.norm(np.asarray(est[:2]) - truth[:2]) * 1e3
         if bar is not None:

@@ -178,8 +178,8 @@ def ray_upright_cylinders(o, d, x, y, z, radius: float, length: float) -> np.nda
     """First-hit distances (N, M) [m] of M rays (o, d (M, 3), W) with N solid cylinders whose
     axes are parallel to W's z, centred at (x[i], y[i], z) (x, y (N,), z a scalar).
 
-    `ray_cylinder`'s arithmetic with R_WG = I (equal to it up to round-off), with what depends
-    on the ray alone computed once per ray. The particle filter's hot path: the result is a
+    `ray_cylinder`'s arithmetic with R_WG = I, operation for operation (the same numbers),
+    with what depends on the ray alone computed once per ray. The particle filter's hot path: the result is a
     transposed view of an (M, N) array, so reductions over the rays are cheap."""
     o = _arr(o)
     d = _arr(d)
@@ -197,10 +197,16 @@ def ray_upright_cylinders(o, d, x, y, z, radius: float, length: float) -> np.nda
         w1 = np.subtract(o[:, 1:2], _arr(y)[None])
         tmp = np.empty_like(w0)
         # Radial part |w_xy + t d_xy|^2 <= r^2: qa t^2 + 2 qb t + qc <= 0.
+        c_wd = (w2 * da)[:, None]  # w2 d2 = wa da
+        c_ww = (w2 * w2)[:, None]  # w2 w2 = wa wa
         qb = np.multiply(w0, d0)
         qb += np.multiply(w1, d1, out=tmp)
+        qb += c_wd  # w.d - wa da, added as ray_cylinder adds it: the same rounding
+        qb -= c_wd
         qc = np.multiply(w0, w0, out=w0)
         qc += np.multiply(w1, w1, out=tmp)
+        qc += c_ww
+        qc -= c_ww
         qc -= radius * radius
         sq = np.multiply(qb, qb, out=w1)
         sq *= 1.0 + _TANGENT_RTOL

@@ -1,0 +1,58 @@
+"""The estimator's diagnostics (issue 14): beams on the object at the estimate, the lost-estimate
+summary."""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+import pytest
+
+from drake_hand.estimation.particle_filter import ParticleFilterEstimator
+from drake_hand.experiments.metrics import TrialSeries, lost_episodes, summarize
+from drake_hand.hand.grasp import preset_grasp
+from drake_hand.scenario import load_scenario
+
+
+def test_beams_on_object_counts_beams_at_the_estimate():
+    s = load_scenario()
+    s.estimator.num_particles = 50
+    est = ParticleFilterEstimator(s)
+    q = preset_grasp(s)
+    state = est.initial_state()
+    assert est.beams_on_object(state) == -1  # no joints yet
+    at_truth = dc.replace(state, q_prev=q)
+    n_true = est.beams_on_object(at_truth)
+    assert 1 <= n_true <= 8
+    # Far from the hand no beam can end on the object; the port reports the same number.
+    far = dc.replace(at_truth, mean=np.array([0.5, 0.5, 0.0]))
+    assert est.beams_on_object(far) == 0
+    ctx = est.CreateDefaultContext()
+    ctx.get_mutable_abstract_state(0).set_value(at_truth)
+    assert est.GetOutputPort("beams_on_object").Eval(ctx)[0] == n_true
+
+
+def test_lost_episodes():
+    t = np.round(np.arange(0, 10, 0.1), 9)
+    err = np.full(t.shape, 0.002)
+    err[(t >= 1.0) & (t < 2.5)] = 0.02  # 1.5 s: too short to count
+    err[(t >= 4.0) & (t < 7.05)] = 0.02  # 3.1 s (to the first sample below)
+    err[t >= 9.0] = 0.02  # open at the end, 0.9 s
+    ep = lost_episodes(t, err)
+    assert len(ep) == 1
+    assert ep[0][0] == pytest.approx(4.0)
+    assert ep[0][1] == pytest.approx(3.1)
+    assert lost_episodes(t, np.full(t.shape, 0.0099)) == []
+
+
+def test_summary_reports_lost_estimate():
+    series = TrialSeries()
+    for k in range(60):
+        t = 0.1 * k
+        est = [0.0, 0.0] if k < 20 else [0.015, 0.0]  # lost from 2 s on, for 3.9 s
+        series.append(t, [0.0, 0.0], est, [0.001, 0.001], 1)
+    m = summarize(series, [0.1, 0.0], 0.5, None, "proximity")
+    assert m["estimate_lost"] and m["estimate_lost_at_s"] == pytest.approx(2.0)
+    assert m["estimate_lost_duration_s"] == pytest.approx(3.9)
+    m = summarize(series, [0.1, 0.0], 0.5, None, "fiducial")
+    assert not m["estimate_lost"] and m["estimate_lost_duration_s"] == 0.0
