@@ -56,3 +56,37 @@ def test_summary_reports_lost_estimate():
     assert m["estimate_lost_duration_s"] == pytest.approx(3.9)
     m = summarize(series, [0.1, 0.0], 0.5, None, "fiducial")
     assert not m["estimate_lost"] and m["estimate_lost_duration_s"] == 0.0
+
+
+def test_spread_ellipse_axes_and_turn():
+    from drake_hand.estimation.visualization import spread_ellipse
+
+    c, s = np.cos(0.5), np.sin(0.5)
+    R = np.array([[c, -s], [s, c]])
+    cov = np.zeros((3, 3))
+    cov[:2, :2] = R @ np.diag([0.003 ** 2, 0.001 ** 2]) @ R.T
+    axes, yaw = spread_ellipse(cov)
+    np.testing.assert_allclose(axes, [0.006, 0.002], rtol=1e-9)
+    assert np.isclose(np.sin(2 * (yaw - 0.5)), 0.0, atol=1e-9)  # the major axis, either way
+
+
+def test_replay_draws_the_spread():
+    from pydrake.geometry import Meshcat
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_hand.estimation.visualization import add_estimator_visualization
+
+    s = load_scenario()
+    s.estimator.num_particles = 50
+    meshcat = Meshcat()
+    builder = DiagramBuilder()
+    est = builder.AddSystem(ParticleFilterEstimator(s))
+    add_estimator_visualization(builder, est, meshcat, s)
+    for name in ("joint_position_measured", "tof_range_measured"):
+        builder.ExportInput(est.GetInputPort(name), name)
+    diagram = builder.Build()
+    ctx = diagram.CreateDefaultContext()
+    diagram.GetInputPort("joint_position_measured").FixValue(ctx, preset_grasp(s))
+    diagram.GetInputPort("tof_range_measured").FixValue(ctx, np.full(8, 255.0))
+    diagram.ForcedPublish(ctx)
+    assert meshcat.HasPath("/drake/estimator/spread/ellipse")

@@ -1,5 +1,6 @@
-"""Meshcat layer of the estimator: the estimated object (translucent blue) and its particles
-(orange).
+"""Meshcat layer of the estimator: the estimated object (translucent blue), its particles
+(orange) and its spread: the 2-sigma ellipse of the estimate's planar covariance (a thin disc
+above the object, scaled and turned to the covariance's principal axes).
 
 Everything that moves is set with `time_in_recording`, so `Meshcat.StaticHtml()` replays
 animate it. Point clouds are not animated in recordings, so a fixed subset of the particles
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import Sphere
+from pydrake.geometry import Cylinder, Rgba, Sphere
 from pydrake.perception import PointCloud
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.framework import LeafSystem
@@ -21,11 +22,12 @@ from drake_hand.scenario import Scenario
 from drake_hand.hand.models import object_geometry
 from drake_hand.station.visualization import ESTIMATE_RGBA, PARTICLE_RGBA
 
-__all__ = ["EstimatorVisualizer", "add_estimator_visualization"]
+__all__ = ["EstimatorVisualizer", "add_estimator_visualization", "spread_ellipse"]
 
 
 class EstimatorVisualizer(LeafSystem):
-    """Inputs `object_pose_estimated` (3) and `particles` (abstract (N, D) array)."""
+    """Inputs `object_pose_estimated` (3), `particles` (abstract (N, D) array) and, when
+    connected, `object_pose_covariance` (9, row-major 3x3) for the spread ellipse."""
 
     def __init__(self, meshcat, scenario: Scenario, period: float = 1.0 / 15.0,
                  num_markers: int = 100, prefix: str = "/drake/estimator",
@@ -41,12 +43,16 @@ class EstimatorVisualizer(LeafSystem):
         self._cloud = point_cloud
         self.DeclareVectorInputPort("object_pose_estimated", 3)
         self.DeclareAbstractInputPort("particles", AbstractValue.Make(np.zeros((1, 2))))
+        self._cov_port = self.DeclareVectorInputPort("object_pose_covariance", 9)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._draw)
         self.DeclareForcedPublishEvent(self._draw)
         meshcat.SetObject(f"{prefix}/object", object_geometry(scenario.object.shape),
                           ESTIMATE_RGBA)
         for k in range(self._n):
             meshcat.SetObject(f"{prefix}/particles/p{k}", Sphere(marker_radius), PARTICLE_RGBA)
+        # Unit-radius disc, scaled per publish to the 2-sigma ellipse.
+        meshcat.SetObject(f"{prefix}/spread/ellipse", Cylinder(1.0, 0.0005),
+                          Rgba(0.1, 0.3, 1.0, 0.35))
 
     def _draw(self, context):
         t = context.get_time()
@@ -55,6 +61,13 @@ class EstimatorVisualizer(LeafSystem):
         m.SetTransform(f"{self._prefix}/object",
                        RigidTransform(RollPitchYaw(0, 0, pose[2]), [pose[0], pose[1], self._z]),
                        t)
+        if self._cov_port.HasValue(context):
+            axes, yaw = spread_ellipse(np.asarray(self._cov_port.Eval(context)).reshape(3, 3))
+            m.SetTransform(f"{self._prefix}/spread",
+                           RigidTransform(RollPitchYaw(0, 0, yaw),
+                                          [pose[0], pose[1], self._plane_z + 0.001]), t)
+            m.SetProperty(f"{self._prefix}/spread/ellipse", "scale",
+                          [max(axes[0], 1e-4), max(axes[1], 1e-4), 1.0], t)
         P = np.asarray(self.get_input_port(1).Eval(context))
         if P.ndim != 2 or P.shape[0] == 0:
             return
@@ -69,10 +82,21 @@ class EstimatorVisualizer(LeafSystem):
             m.SetObject(f"{self._prefix}/cloud", cloud, point_size=0.002, rgba=PARTICLE_RGBA)
 
 
+def spread_ellipse(cov, n_sigma: float = 2.0):
+    """(semi-axes (2,) [m], yaw [rad] of the first axis) of the n-sigma ellipse of the planar
+    (x, y) block of a 3x3 covariance [m^2]."""
+    vals, vecs = np.linalg.eigh(np.asarray(cov, float)[:2, :2])
+    vals = np.maximum(vals[::-1], 0.0)  # major first
+    major = vecs[:, 1]
+    return n_sigma * np.sqrt(vals), float(np.arctan2(major[1], major[0]))
+
+
 def add_estimator_visualization(builder, estimator, meshcat, scenario: Scenario, **kwargs):
     """Adds an `EstimatorVisualizer` ("estimator_visualizer") fed by `estimator`'s outputs."""
     vis = builder.AddNamedSystem("estimator_visualizer",
                                  EstimatorVisualizer(meshcat, scenario, **kwargs))
     builder.Connect(estimator.GetOutputPort("object_pose_estimated"), vis.get_input_port(0))
     builder.Connect(estimator.GetOutputPort("particles"), vis.get_input_port(1))
+    builder.Connect(estimator.GetOutputPort("object_pose_covariance"),
+                    vis.GetInputPort("object_pose_covariance"))
     return vis
