@@ -90,3 +90,16 @@ def test_sensor_update_equals_dense(shape, mode):
         np.testing.assert_allclose(fast.mean, dense.mean, atol=1e-12)
         np.testing.assert_allclose(fast.log_w, dense.log_w, rtol=1e-9, atol=1e-9)
         state = est.step(state, q, z)
+
+
+@pytest.mark.parametrize("layout", ["C", "F", "1d"])
+@pytest.mark.parametrize("masked", [False, True])
+def test_likelihood_bit_for_bit(layout, masked):
+    rng = np.random.default_rng(7)
+    z_meas = rng.uniform(0, 255, 8)
+    z_exp = np.where(rng.random((200, 8)) < 0.2, 255.0, rng.uniform(10, 200, (200, 8)))
+    z_exp = {"C": z_exp, "F": np.asfortranarray(z_exp), "1d": z_exp[0]}[layout]
+    valid = np.ones(8, bool) if masked else None
+    np.testing.assert_array_equal(
+        beam_log_likelihood(z_meas, z_exp, valid_mask=valid),
+        ref.beam_log_likelihood_dense(z_meas, z_exp, valid_mask=valid))

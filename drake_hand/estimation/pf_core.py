@@ -58,7 +58,7 @@ def beam_log_likelihood(
     if shared is not None:
         z_common, distinct = np.asarray(shared[0], float), np.asarray(shared[1], bool)
     # A beam mask leaves the (N, M) array with beam-major strides (numpy's boolean indexing).
-    rows = valid_mask is None and z_exp.flags.c_contiguous
+    rows = z_exp.ndim == 1 or (valid_mask is None and z_exp.flags.c_contiguous)
     if valid_mask is not None:
         valid_mask = np.asarray(valid_mask, dtype=bool)
         z_meas = z_meas[valid_mask]
