@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from enum import Enum
 from pathlib import Path
 from typing import Optional
@@ -29,7 +28,7 @@ def _summary_lines(r: dict) -> list[str]:
         return "n/a" if v is None else fmt.format(v) + unit
 
     return [
-        f"sensing            {r['sensing']} (seed {r['seed']})",
+        f"sensing            {r['sensing']} (seed {r['seed']}, {r.get('seed_set', '?')})",
         f"success            {'yes' if r['success'] else 'no'}",
         f"avg pose error     {f(r['avg_pose_error_mm'], ' mm')}",
         f"final goal dist    {f(r['final_goal_distance_mm'], ' mm')} "
@@ -79,6 +78,8 @@ def _hardware_trial(s, meshcat, duration, html=None):
 
 
 def register(app: typer.Typer, bench_app: typer.Typer) -> None:
+    _register_report(app)
+
     @app.command()
     def trial(
         scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (default: diagrams/default.yaml)."),
@@ -115,56 +116,153 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             typer.echo(line)
         write_json(json_out, result)
         if html is not None:
-            write_replay(mc, html)
+            write_replay(mc, html, result)
 
     @app.command()
     def experiment(
         scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (default: diagrams/default.yaml)."),
-        trials: int = typer.Option(10, help="Trials per sensing mode (the paper ran 10)."),
+        trials: int = typer.Option(10, help="Trials per sensing mode (the paper ran 10), the first of the seed set."),
+        seeds: str = typer.Option("tuning", help=SEEDS_HELP),
         sensing: str = typer.Option("fiducial,proximity,tactile", help="Comma-separated modes."),
-        out: Path = typer.Option(Path("out/experiment"), help="Output directory."),
+        out: Path = typer.Option(Path("out/experiment"), help="Output directory (trials/, replays/, figures, table.md/csv, tests.md, summary.json, index.html)."),
         replays: bool = typer.Option(True, help="Write the first trial of each mode as an HTML replay."),
+        workers: int = typer.Option(1, help="Local worker processes (each builds its own Diagram)."),
+        cluster: Optional[str] = typer.Option(None, help="Dask scheduler address (tcp://host:8786): run the trials on that cluster."),
+        duration: Optional[float] = typer.Option(None, help="Stop each trial after this much simulated time (s); for smoke tests."),
     ):
-        """The paper's experiment: trials per mode, Table I, U tests, figures, replays."""
-        from tqdm import tqdm
+        """The paper's experiment: trials per mode, Table I with intervals, tests, figures.
 
-        from drake_hand.experiments.report import (
-            plot_results,
-            results_table,
-            significance,
-        )
-        from drake_hand.experiments.trial import run_trial
+        Resumes: a trial whose result file exists for the same scenario hash and seed is not
+        run again. Progress is a live bar on a terminal, a line every 5 s in a log."""
+        from drake_hand.experiments.runner import make_jobs
 
         check_number("--trials", trials, minimum=1)
         check_writable("--out", out, directory=True)
         s = load_scenario_or_exit(scenario)
-        modes = [m.strip() for m in sensing.split(",") if m.strip()]
-        for m in modes:
-            if m not in Sensing.__members__:
-                typer.echo(f"error: --sensing: unknown mode {m!r} (proximity, tactile, fiducial)", err=True)
-                raise typer.Exit(2)
+        modes, seed_set = _check_run_options(sensing, seeds, trials, workers, duration)
         out.mkdir(parents=True, exist_ok=True)
-        results = []
-        jobs = [(m, k) for m in modes for k in range(trials)]
-        for m, k in tqdm(jobs, desc="experiment", unit="trial"):
-            s.estimator.sensing = m
-            mc = None
-            if replays and k == 0:
-                from pydrake.geometry import Meshcat
+        jobs = make_jobs(s, modes, seed_set, out, replays=replays, max_time=duration)
+        _run_and_report(jobs, s, seed_set, modes, out, workers, cluster, duration,
+                        str(scenario or "diagrams/default.yaml"), "experiment",
+                        goal_xy=s.object.goal_xy)
 
-                mc = Meshcat()
-            r = run_trial(s, meshcat=mc, seed=k, progress=False)
-            results.append(r)
-            (out / f"{m}_{k:02d}.json").write_text(json.dumps(r, default=float))
-            if mc is not None:
-                write_replay(mc, out / f"{m}_replay.html")
-        table = results_table(results)
-        sig = significance(results)
-        figures = plot_results(results, out)
-        summary = {"table_markdown": table, "mann_whitney_u": sig,
-                   "figures": [str(p) for p in figures],
-                   "trials": [{k: v for k, v in r.items() if k != "series"} for r in results]}
-        write_json(out / "summary.json", summary)
-        typer.echo(table)
-        for key, v in sig.items():
-            typer.echo(f"Mann-Whitney U proximity vs tactile, {key}: U = {v['U']:.1f}, p = {v['p']:.3g}")
+    @app.command()
+    def generalize(
+        scenario: Optional[Path] = typer.Option(None, help="Base scenario YAML (default: diagrams/realistic.yaml, a world that differs from the models)."),
+        ranges: Optional[Path] = typer.Option(None, help="YAML of GeneralizationRanges fields (default: the ranges in drake_hand/experiments/generalization.py)."),
+        trials: int = typer.Option(20, help="Objects and tasks (one per seed) per sensing mode."),
+        seeds: str = typer.Option("tuning", help=SEEDS_HELP),
+        sensing: str = typer.Option("proximity", help="Comma-separated modes."),
+        out: Path = typer.Option(Path("out/generalization"), help="Output directory (as `experiment`)."),
+        replays: bool = typer.Option(True, help="Write the first trial of each mode as an HTML replay."),
+        workers: int = typer.Option(1, help="Local worker processes."),
+        cluster: Optional[str] = typer.Option(None, help="Dask scheduler address."),
+        duration: Optional[float] = typer.Option(None, help="Stop each trial after this much simulated time (s)."),
+    ):
+        """The generalization benchmark: an object (cylinder or box), its mass, a start and a
+        goal drawn per seed from stated ranges; success with its interval, pose error, and
+        where failures come from (estimate lost, controller stalled)."""
+        from drake_hand.experiments.generalization import load_ranges, make_generalization_jobs
+        from drake_hand.scenario import ScenarioError, default_scenario_path
+
+        base_path = scenario or default_scenario_path().parent / "realistic.yaml"
+        s = load_scenario_or_exit(base_path)
+        try:
+            r = load_ranges(ranges)
+        except ScenarioError as e:
+            typer.echo(f"error: {e}", err=True)
+            raise typer.Exit(2)
+        modes, seed_set = _check_run_options(sensing, seeds, trials, workers, duration)
+        out.mkdir(parents=True, exist_ok=True)
+        try:
+            jobs = make_generalization_jobs(s, r, modes, seed_set, out, replays=replays,
+                                            max_time=duration)
+        except ScenarioError as e:
+            typer.echo(f"error: a drawn task is invalid: {e} (check --ranges)", err=True)
+            raise typer.Exit(2)
+        _run_and_report(jobs, s, seed_set, modes, out, workers, cluster, duration,
+                        str(base_path), "generalization benchmark")
+
+
+def _register_report(app: typer.Typer) -> None:
+    @app.command()
+    def report(
+        out: Path = typer.Argument(..., help="An experiment's output directory (with trials/)."),
+        scenario: Optional[Path] = typer.Option(None, help="The experiment's scenario: its goal stands in for trial files that do not record theirs."),
+    ):
+        """Rebuild an experiment's table, tests, figures and index from its trial files."""
+        from drake_hand.experiments.report import rebuild_report
+
+        goal = load_scenario_or_exit(scenario).object.goal_xy if scenario else None
+        try:
+            summary = rebuild_report(out, goal_xy=goal)
+        except FileNotFoundError as e:
+            typer.echo(f"error: {e}", err=True)
+            raise typer.Exit(2)
+        typer.echo(summary["table_markdown"])
+        for line in summary["tests"]:
+            typer.echo(line)
+        typer.echo(f"wrote {out / 'index.html'}")
+
+
+SEEDS_HELP = ("tuning (seeds 0-999: for choosing anything), evaluation (from 10000: for "
+              "reported results only) or A:B (seeds A..B-1; then --trials is ignored).")
+
+
+def _check_run_options(sensing, seeds, trials, workers, duration):
+    """(modes, SeedSet), or a one-line error naming the option and exit 2."""
+    from drake_hand.experiments.seeds import SeedError, parse_seeds
+
+    modes = [m.strip() for m in sensing.split(",") if m.strip()]
+    for m in modes:
+        if m not in Sensing.__members__:
+            typer.echo(f"error: --sensing: unknown mode {m!r} (proximity, tactile, fiducial)", err=True)
+            raise typer.Exit(2)
+    try:
+        seed_set = parse_seeds(seeds, trials)
+    except SeedError as e:
+        typer.echo(f"error: {e}", err=True)
+        raise typer.Exit(2)
+    if workers < 1:
+        typer.echo(f"error: --workers must be >= 1, got {workers}", err=True)
+        raise typer.Exit(2)
+    if duration is not None and duration <= 0:
+        typer.echo(f"error: --duration must be > 0, got {duration}", err=True)
+        raise typer.Exit(2)
+    return modes, seed_set
+
+
+def _run_and_report(jobs, scenario, seed_set, modes, out, workers, cluster, duration,
+                    label, title, goal_xy=None):
+    import os
+
+    from drake_hand.experiments.machine import scenario_hash
+    from drake_hand.experiments.progress import progress_bar
+    from drake_hand.experiments.report import write_report
+    from drake_hand.experiments.runner import pending, run_jobs
+
+    todo = len(pending(jobs))
+    engine = (f"Dask cluster {cluster}" if cluster else
+              f"{workers} worker processes" if workers > 1 else "this process")
+    typer.echo(f"{len(jobs)} trials ({seed_set.describe()} x {len(modes)} modes), "
+               f"{len(jobs) - todo} already done, {todo} to run on {engine}", err=True)
+    if seed_set.name != "evaluation":
+        typer.echo(f"note: {seed_set.name} seeds: for choosing, not for reported results "
+                   "(--seeds evaluation)", err=True)
+    load_before = os.getloadavg()
+    bar = progress_bar(len(jobs), desc=title.split()[0], unit="trials")
+    try:
+        results = run_jobs(jobs, workers=workers, cluster=cluster, progress=bar)
+    finally:
+        bar.close()
+    summary = write_report(out, jobs, results, seed_set, label, scenario_hash(scenario),
+                           engine, load_before, max_time=duration, title=title,
+                           goal_xy=goal_xy)
+    typer.echo(summary["table_markdown"])
+    if summary.get("table_by_shape_markdown"):
+        typer.echo(summary["table_by_shape_markdown"])
+    for line in summary["tests"]:
+        typer.echo(line)
+    for mode, row in summary["failure_causes"].items():
+        typer.echo(f"{mode} outcomes: " + ", ".join(f"{c} {n}" for c, n in row.items() if n))
+    typer.echo(f"wrote {out / 'index.html'}")
