@@ -6,15 +6,27 @@ estimated object (x, y, theta), upright and at rest, zero velocities), holds one
 configuration over the whole horizon (the braked joints are Locked in that configuration's own
 context), and applies one motor command per horizon step (`substeps` plant steps each).
 
-Rollouts run in C++ through `BatchEvalUniquePeriodicDiscreteUpdate`, one call per
-(configuration, horizon step) over all of that configuration's samples, on
-`controller.workers` threads (the GIL is released). Measured here: about 120 us per plant step
-on one core and 67 us on two, identical results to stepping one context. Fingertip contact is
-read from the batch states with vectorized planar kinematics (pad centres vs the object's
-outline), so no contact results or geometry queries are evaluated per rollout.
+With `controller.workers` = 1 (the default) each sample is stepped in its configuration's own
+context (`CalcForcedDiscreteVariableUpdate`; as fast per step as a batch call, without its
+context clone per call); with more threads rollouts run through
+`BatchEvalUniquePeriodicDiscreteUpdate`, one call per (configuration, horizon step) over that
+configuration's samples (the GIL is released). With `controller.rollout_processes` = P > 1 the engine also
+starts P - 1 persistent helper processes, each building its own rollout Diagram and contexts
+from the scenario: every batch is split sample by sample into P parts, one computed here and
+the others in the helpers, with one exchange of arrays per batch (no per-call barriers; the
+drake wheel's OpenMP threads spin-wait at theirs, docs/controller.md). Results are identical to
+one process. Fingertip contact is read from the batch states with vectorized planar kinematics
+(pad centres vs the object's outline), so no contact results or geometry queries are evaluated
+per rollout.
 """
 
 from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import weakref
+from multiprocessing.connection import Connection
 
 import numpy as np
 from pydrake.common import Parallelism
@@ -48,8 +60,10 @@ class RolloutEngine:
     """Runs batches of rollouts of the rollout Diagram (see the module docstring)."""
 
     def __init__(self, scenario: Scenario, workers: int | None = None,
-                 contact_tolerance: float = 0.001):
+                 contact_tolerance: float = 0.001, processes: int | None = None):
         c = scenario.controller
+        self.processes = int(c.rollout_processes if processes is None else processes)
+        self._helpers = _start_helpers(scenario, self.processes - 1, workers)
         self.scenario = scenario
         self.time_step = float(c.rollout_time_step)
         self.substeps = max(1, int(round(c.horizon_step / self.time_step)))
@@ -58,9 +72,12 @@ class RolloutEngine:
         self.contact_tolerance = contact_tolerance
         self.object_base = c.rollout_object_base
         builder = DiagramBuilder()
+        # A planar object never touches the table (its damping stands in for the friction).
         plant, _, h = add_hand_plant(builder, scenario, time_step=self.time_step,
+                                     with_table=self.object_base == "free",
                                      object_base=self.object_base,
-                                     planar_damping=c.rollout_planar_damping)
+                                     planar_damping=c.rollout_planar_damping,
+                                     contact_approximation=c.rollout_contact_approximation)
         self._port = builder.ExportInput(plant.get_desired_state_input_port(h.hand), "desired")
         self.diagram = builder.Build()
         self.plant, self.handles = plant, h
@@ -70,14 +87,15 @@ class RolloutEngine:
                         if self.object_base == "planar" else None)
         self._obj_q = (self._planar.position_start() if self._planar is not None
                        else h.object_body.floating_positions_start())
-        self._contexts = []
+        self._contexts, self._inputs, self._discrete = [], [], []
         for k in range(NUM_CONFIGS):
             ctx = self.diagram.CreateDefaultContext()
             pc = plant.GetMyMutableContextFromRoot(ctx)
             for joint, on in zip(h.joints, BRAKE_CONFIGS[k]):
                 if on:
                     joint.Lock(pc)
-            self.diagram.get_input_port(0).FixValue(ctx, np.zeros(4))
+            self._inputs.append(self.diagram.get_input_port(0).FixValue(ctx, np.zeros(4)))
+            self._discrete.append(self.diagram.AllocateDiscreteVariables())
             self._contexts.append(ctx)
         self._scratch = self.diagram.CreateDefaultContext()
         self.kinematics = PlanarHandKinematics(scenario)
@@ -118,23 +136,167 @@ class RolloutEngine:
 
     # ------------------------------------------------------------------ rollouts
     def run(self, x0, config_idx, actions):
-        """config_idx (n,), actions (n, T, 2) -> (not_in_contact (n, T), object_xy (n, T, 2))."""
+        """config_idx (n,), actions (n, T, 2) -> (not_in_contact (n, T), object_xy (n, T, 2)).
+
+        With helper processes, sample i goes to part i % P (part 0 is computed here)."""
+        config_idx = np.asarray(config_idx, int)
+        actions = np.asarray(actions, float)
+        helpers = self._helpers.connections() if self._helpers is not None else []
+        if not helpers or len(config_idx) < 2:
+            return self.run_local(x0, config_idx, actions)
+        parts = len(helpers) + 1
+        x0 = np.asarray(x0, float)
+        for p, conn in enumerate(helpers, start=1):
+            conn.send((x0, config_idx[p::parts], actions[p::parts]))
+        miss = np.zeros(actions.shape[:2])
+        xy = np.zeros(actions.shape[:2] + (2,))
+        miss[0::parts], xy[0::parts] = self.run_local(x0, config_idx[0::parts],
+                                                      actions[0::parts])
+        for p, conn in enumerate(helpers, start=1):
+            result = conn.recv()
+            if isinstance(result, BaseException):
+                raise RuntimeError(f"rollout helper process failed: {result!r}")
+            miss[p::parts], xy[p::parts] = result
+        return miss, xy
+
+    def close(self) -> None:
+        """Stops the helper processes (also done when the engine is garbage collected)."""
+        if self._helpers is not None:
+            self._helpers.close()
+            self._helpers = None
+
+    def run_local(self, x0, config_idx, actions):
+        """`run` in this process only: with one thread, each sample is stepped directly in its
+        configuration's context (`CalcForcedDiscreteVariableUpdate`, no context clones); with
+        more, one BatchEval call per (configuration, horizon step) over the samples."""
         config_idx = np.asarray(config_idx, int)
         actions = np.clip(np.asarray(actions, float), self.lo, self.hi)
         n, T = actions.shape[:2]
-        miss = np.zeros((n, T))
-        xy = np.zeros((n, T, 2))
+        nx = len(x0)
+        states = np.zeros((nx, T, n))  # the state after each horizon step
         for k in np.unique(config_idx):
             ix = np.flatnonzero(config_idx == k)
-            X = np.asfortranarray(np.repeat(np.asarray(x0, float)[:, None], len(ix), axis=1))
-            times = np.zeros(len(ix))
-            U = np.zeros((4, len(ix)), order="F")
+            if self.workers == 1:
+                states[:, :, ix] = self._step_direct(k, x0, actions[ix])
+            else:
+                states[:, :, ix] = self._step_batch(k, x0, actions[ix])
+        flat = states.reshape(nx, T * n)
+        miss = self.tips_not_in_contact(flat).reshape(T, n).T
+        xy = self.object_pose_from_states(flat)[0].reshape(T, n, 2).transpose(1, 0, 2)
+        return miss.astype(float), xy
+
+    def _step_direct(self, k, x0, actions):
+        ctx, ds, u_value = self._contexts[k], self._discrete[k], self._inputs[k]
+        n, T = actions.shape[:2]
+        out = np.zeros((len(x0), T, n))
+        u = np.zeros(4)
+        for i in range(n):
+            x = np.asarray(x0, float)
             for t in range(T):
-                U[:2] = actions[ix, t].T
-                X = BatchEvalUniquePeriodicDiscreteUpdate(
-                    self.diagram, self._contexts[k], times, X, U,
-                    num_time_steps=self.substeps, input_port_index=self._port,
-                    parallelize=self._parallel)
-                miss[ix, t] = self.tips_not_in_contact(X)
-                xy[ix, t] = self.object_pose_from_states(X)[0]
-        return miss, xy
+                u[:2] = actions[i, t]
+                u_value.GetMutableData().get_mutable_value().SetFromVector(u)
+                for _ in range(self.substeps):
+                    ctx.SetDiscreteState(x)
+                    self.diagram.CalcForcedDiscreteVariableUpdate(ctx, ds)
+                    x = ds.get_vector(0).CopyToVector()
+                out[:, t, i] = x
+        return out
+
+    def _step_batch(self, k, x0, actions):
+        n, T = actions.shape[:2]
+        out = np.zeros((len(x0), T, n))
+        X = np.asfortranarray(np.repeat(np.asarray(x0, float)[:, None], n, axis=1))
+        times = np.zeros(n)
+        U = np.zeros((4, n), order="F")
+        for t in range(T):
+            U[:2] = actions[:, t].T
+            X = BatchEvalUniquePeriodicDiscreteUpdate(
+                self.diagram, self._contexts[k], times, X, U,
+                num_time_steps=self.substeps, input_port_index=self._port,
+                parallelize=self._parallel)
+            out[:, t] = X
+        return out
+
+
+class _Helpers:
+    """The helper processes of one RolloutEngine and their connections. Each is a fresh
+    interpreter (`python -m drake_hand.control.rollout_helper FD`, not a fork: no forked Drake
+    threads, and no re-import of the caller's __main__) talking over a socket pair; started at
+    construction (they build their Diagrams meanwhile) and waited for at the first batch."""
+
+    def __init__(self, scenario: Scenario, count: int, workers: int | None):
+        self._conns, self._procs, self._ready = [], [], False
+        for _ in range(count):
+            here, there = socket.socketpair()
+            proc = subprocess.Popen(
+                [sys.executable, "-m", "drake_hand.control.rollout_helper", str(there.fileno())],
+                pass_fds=(there.fileno(),))
+            there.close()
+            conn = Connection(here.detach())
+            conn.send((scenario, workers))
+            self._conns.append(conn)
+            self._procs.append(proc)
+        self._finalizer = weakref.finalize(self, _stop, self._conns, self._procs)
+
+    def connections(self) -> list:
+        if not self._ready:
+            for conn in self._conns:
+                try:
+                    msg = conn.recv()
+                except EOFError:
+                    msg = EOFError("the helper process exited")
+                if isinstance(msg, BaseException):
+                    raise RuntimeError(f"rollout helper process failed to start: {msg!r}")
+            self._ready = True
+        return self._conns
+
+    def close(self) -> None:
+        self._finalizer()
+
+
+def _start_helpers(scenario, count: int, workers) -> _Helpers | None:
+    return _Helpers(scenario, count, workers) if count > 0 else None
+
+
+def _stop(conns, procs) -> None:
+    for conn in conns:
+        try:
+            conn.send(None)
+        except (OSError, ValueError):
+            pass
+    for proc in procs:
+        try:
+            proc.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    for conn in conns:
+        conn.close()
+
+
+def serve_helper(conn) -> None:
+    """A helper process's loop: receives (scenario, workers), builds a single-process engine,
+    answers (x0, idx, actions) batches with (miss, xy) until it receives None or the
+    connection closes."""
+    try:
+        scenario, workers = conn.recv()
+        engine = RolloutEngine(scenario, workers=workers, processes=1)
+    except BaseException as e:  # report, do not hang the controller
+        conn.send(e)
+        return
+    conn.send("ready")
+    while True:
+        try:
+            msg = conn.recv()
+        except EOFError:
+            return
+        if msg is None:
+            return
+        try:
+            result = engine.run_local(*msg)
+        except Exception as e:
+            result = e
+        try:
+            conn.send(result)
+        except OSError:  # the controller's process has gone
+            return

@@ -61,7 +61,7 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
         port = station.get_output_port(i)
         builder.ExportOutput(port, port.get_name())
     for name in ("object_pose_estimated", "object_pose_covariance", "particles",
-                 "rejected_readings"):
+                 "rejected_readings", "effective_sample_size", "beams_on_object"):
         builder.ExportOutput(estimator.GetOutputPort(name), f"estimator.{name}")
     for name in ("diagnostics", "motor_position_command", "brake_command"):
         builder.ExportOutput(controller.GetOutputPort(name), f"controller.{name}")
@@ -71,21 +71,30 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
 
 
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
-              max_time: float | None = None) -> dict:
+              max_time: float | None = None, realtime: bool = False) -> dict:
     """Runs the paper's task once in simulation; returns the metrics, the time series and where
     it came from (`provenance`: machine, versions, commit, scenario hash, every seed, the
-    world drawn for this seed)."""
+    world drawn for this seed).
+
+    realtime=True paces the simulation by the wall clock (Simulator target real-time rate 1).
+    A decision still blocks the Diagram while it runs (drake#11093), so the simulation falls
+    behind the wall clock when decisions overrun; `late_decisions` counts the decisions that
+    took longer than the control period (with controller.latency next_period those are the
+    ones the hand would not have had in time)."""
     provenance = {"scenario_hash": scenario_hash(scenario), "machine": machine_info()}
     scenario = _seeded(scenario, seed)
     world = sample_world(scenario.world, seed)
     parts = build_trial_diagram(scenario, meshcat=meshcat, world=world)
     sim = StationSimulator(parts.diagram, scenario)
+    if realtime:
+        sim.simulator.set_target_realtime_rate(1.0)
     if meshcat is not None:
         meshcat.StartRecording(frames_per_second=15.0)
     root = sim.context
     ports = {name: parts.diagram.GetOutputPort(name) for name in (
         "sim.object_pose", "estimator.object_pose_estimated",
-        "estimator.object_pose_covariance", "controller.diagnostics")}
+        "estimator.object_pose_covariance", "controller.diagnostics",
+        "estimator.effective_sample_size", "estimator.beams_on_object")}
     goal = np.asarray(scenario.object.goal_xy)
     task = scenario.task
     series = TrialSeries()
@@ -111,6 +120,8 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
             first_contact = float(diag.t_contact)
         series.append(t, truth[:2], est[:2], np.sqrt(np.maximum(np.diag(cov)[:2], 0)),
                       phase == PHASE_MPPI, diag.config, diag.decision_ms)
+        series.append_estimator(ports["estimator.effective_sample_size"].Eval(root)[0],
+                                ports["estimator.beams_on_object"].Eval(root)[0])
         horiz, planar = goal_errors(truth[:2], goal, task.success_axis)
         err_mm = np.linalg.norm(np.asarray(est[:2]) - truth[:2]) * 1e3
         if bar is not None:
@@ -128,6 +139,7 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
         t = round(t + SAMPLE_PERIOD, 9)
         sim.advance_to(t)
     wall = time.perf_counter() - wall0
+    parts.controller.rollouts.close()  # its helper processes (the Diagram may outlive the trial)
     if bar is not None:
         bar.close()
     result = {"sensing": scenario.estimator.sensing,
@@ -142,7 +154,14 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     result["real_time_factor"] = t / wall if wall > 0 else None
     decisions = np.asarray(series.decision_ms)
     decisions = decisions[decisions > 0]  # TrialSeries records 0 outside MPPI
+    # one value per decision: the series samples each decision's time twice per period
+    decisions = decisions[np.r_[True, np.diff(decisions) != 0]] if decisions.size else decisions
     result["decision_ms_median"] = float(np.median(decisions)) if decisions.size else None
+    result["decision_ms_p95"] = (float(np.percentile(decisions, 95)) if decisions.size
+                                 else None)
+    period_ms = 1e3 / scenario.controller.rate_hz
+    result["late_decisions"] = int(np.sum(decisions > period_ms))
+    result["realtime"] = bool(realtime)
     result["series"] = dc.asdict(series)
     return result
 
