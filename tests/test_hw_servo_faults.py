@@ -5,7 +5,6 @@ servo keeps its last good values, marked not fresh."""
 
 import time
 
-import numpy as np
 import pytest
 
 from drake_hand.emulation import servo_emulator as se

@@ -99,23 +99,12 @@ def check_devices(cfg: HardwareConfig, echo=typer.echo) -> list[str]:
 def check_log(path: Path) -> str:
     """Refuse (exit 2, one line) a file that is not an LCM log; '' if it is whole, else one
     line saying its last event is cut short (the complete ones are still replayed)."""
-    import lcm
+    from drake_hand.experiments.replay import log_extent
 
     if not Path(path).is_file():
         _fail(f"log {path} not found")
     try:
-        log = lcm.EventLog(str(path), "r")
-        events, end = 0, 0
-        while True:
-            try:
-                ev = log.read_next_event()
-            except OSError:
-                break
-            if ev is None:
-                break
-            events, end = events + 1, log.tell()
-        size = log.size()
-        log.close()
+        events, end, size = log_extent(path)
     except Exception as e:
         _fail(f"log {path}: not readable as an LCM log ({e})", 2)
     if events == 0:

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from drake_hand.geometry.raycast import cast, ray_box, ray_cylinder, ray_upright_cylinders
+from drake_hand.geometry.raycast import cast, ray_cylinder, ray_upright_cylinders
 from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, planar_radius
 from drake_hand.hand.models import object_half_height
 from drake_hand.hand.plant import make_hand_plant
@@ -199,27 +199,32 @@ class BeamSensorModel:
                 keep.append(j)
         return np.array(keep, int)
 
-    def _cast_object(self, particles, o, d) -> np.ndarray:
-        """Object hits (N, m) [m] (inf: miss) of beams (o, d) (m, 3) at every particle pose."""
+    def object_poses(self, particles):
+        """The object's poses in W at particles (N, D): (R (N, 1, 3, 3), or (1, 1, 3, 3) for a
+        shape symmetric about z; p (N, 1, 3)), shaped to broadcast against (N, beams)."""
         n = particles.shape[0]
         p = np.empty((n, 1, 3))
         p[:, 0, 0] = particles[:, 0]
         p[:, 0, 1] = particles[:, 1]
         p[:, 0, 2] = self._z_obj
-        if self._obj_target.kind == "box":
-            th = particles[:, 2] if self.D == 3 else np.full(n, self._fixed_yaw)
-            c, s = np.cos(th), np.sin(th)
-            R = np.zeros((n, 1, 3, 3))
-            R[:, 0, 0, 0] = c
-            R[:, 0, 0, 1] = -s
-            R[:, 0, 1, 0] = s
-            R[:, 0, 1, 1] = c
-            R[:, 0, 2, 2] = 1.0
-        else:  # rotationally symmetric about z: yaw does not change the hits
-            R = np.eye(3)[None, None]
+        if self._obj_target.kind != "box":  # rotationally symmetric about z: yaw does not matter
+            return np.eye(3)[None, None], p
+        th = particles[:, 2] if self.D == 3 else np.full(n, self._fixed_yaw)
+        c, s = np.cos(th), np.sin(th)
+        R = np.zeros((n, 1, 3, 3))
+        R[:, 0, 0, 0] = c
+        R[:, 0, 0, 1] = -s
+        R[:, 0, 1, 0] = s
+        R[:, 0, 1, 1] = c
+        R[:, 0, 2, 2] = 1.0
+        return R, p
+
+    def _cast_object(self, particles, o, d) -> np.ndarray:
+        """Object hits (N, m) [m] (inf: miss) of beams (o, d) (m, 3) at every particle pose."""
         if self._obj_target.kind == "cylinder" and not self._use_cone:  # upright: fast path
             return ray_upright_cylinders(o, d, particles[:, 0], particles[:, 1], self._z_obj,
                                          *self._obj_target.dims)
+        R, p = self.object_poses(particles)
         if self._use_cone:  # the sensor's conic field of view: nearest hit of the cone's rays
             t, _ = cast_beams(o[None], d[None], [self._obj_target], [R[..., None, :, :]],
                               [p[..., None, :]], np.full(o.shape[0], -999), self._cone,

@@ -90,22 +90,7 @@ def hand_view_dense(sensor, q6) -> HandView:
 def expected_readings_dense(sensor, particles, view):
     """z* (N, 8) [mm]: the object cast for every particle and every beam."""
     o, d, t_hand = view.origins, view.directions, view.hand_hit
-    n = particles.shape[0]
-    p = np.empty((n, 1, 3))
-    p[:, 0, 0] = particles[:, 0]
-    p[:, 0, 1] = particles[:, 1]
-    p[:, 0, 2] = sensor._z_obj
-    if sensor._obj_target.kind == "box":
-        th = particles[:, 2] if sensor.D == 3 else np.full(n, sensor._fixed_yaw)
-        c, s = np.cos(th), np.sin(th)
-        R = np.zeros((n, 1, 3, 3))
-        R[:, 0, 0, 0] = c
-        R[:, 0, 0, 1] = -s
-        R[:, 0, 1, 0] = s
-        R[:, 0, 1, 1] = c
-        R[:, 0, 2, 2] = 1.0
-    else:
-        R = np.eye(3)[None, None]
+    R, p = sensor.object_poses(particles)
     if sensor._use_cone:
         t, _ = cast_beams(o[None], d[None], [sensor._obj_target], [R[..., None, :, :]],
                           [p[..., None, :]], np.full(o.shape[0], -999), sensor._cone,

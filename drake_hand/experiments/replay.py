@@ -51,10 +51,37 @@ class StatusLog:
         return np.array([np.asarray(getattr(m, field), float) for m in self.messages])
 
 
+def _events(log):
+    """The events of an open ``lcm.EventLog`` up to its end or its first unreadable event
+    (reading past the end raises OSError in some lcm versions)."""
+    while True:
+        try:
+            ev = log.read_next_event()
+        except OSError:
+            return
+        if ev is None:
+            return
+        yield ev
+
+
+def log_extent(path) -> tuple[int, int, int]:
+    """(complete events, bytes they span, file size) of an LCM log; raises what lcm raises on a
+    file it cannot open as a log."""
+    import lcm
+
+    log = lcm.EventLog(str(path), "r")
+    try:
+        events = end = 0
+        for _ in _events(log):
+            events, end = events + 1, log.tell()
+        return events, end, log.size()
+    finally:
+        log.close()
+
+
 def read_status_log(path, channel: str = "HAND_STATUS") -> StatusLog:
     """Reads the ``channel`` events of an LCM log (other channels are ignored). Times from the
-    messages' utime (the event timestamp when utime is 0). Reading to the end of a log raises
-    OSError in some lcm versions; that ends the read."""
+    messages' utime (the event timestamp when utime is 0)."""
     import lcm
 
     if not Path(path).is_file():
@@ -62,13 +89,7 @@ def read_status_log(path, channel: str = "HAND_STATUS") -> StatusLog:
     log = lcm.EventLog(str(path), "r")
     stamps, msgs, skipped = [], [], 0
     try:
-        while True:
-            try:
-                ev = log.read_next_event()
-            except OSError:
-                break
-            if ev is None:
-                break
+        for ev in _events(log):
             if ev.channel != channel:
                 continue
             try:

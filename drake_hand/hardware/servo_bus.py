@@ -32,11 +32,9 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
-import serial
 from dynamixel_sdk import (
     COMM_RX_CORRUPT,
     COMM_SUCCESS,
-    GroupSyncRead,
     GroupSyncWrite,
     PacketHandler,
     PortHandler,
