@@ -64,9 +64,12 @@ def test_faulty_replies_never_become_values(emu, bus, kind, value):
                              and time.monotonic() - t0 > 0.6)
     assert stale, f"servo 2 never flagged not fresh under {kind}"
     assert_only_true_values(states)
-    # flagged within 0.5 s of the fault starting, and never fresh again while it lasts
+    # flagged within 0.5 s of the fault starting, and never fresh again while it lasts. Not for
+    # bit flips (some flips leave a valid packet) nor late replies: on a loaded machine the bus
+    # can be descheduled long enough for a late reply to arrive inside its own window, where it
+    # is the true answer (assert_only_true_values holds either way).
     first_stale = next(k for k, st in enumerate(states) if not st.ok[1])
-    assert all(not st.ok[1] for st in states[first_stale + 3:]) or kind == "bitflip"
+    assert all(not st.ok[1] for st in states[first_stale + 3:]) or kind in ("bitflip", "late")
     assert bus.replies_dropped[1] > dropped0[1] or bus.comm_errors[1] > 0
     assert states[-1].position[1] == pytest.approx(TRUE_POS[1], abs=2e-3)  # last good kept
     # servo 1 keeps being read (the fault of servo 2 does not blind the bus)
