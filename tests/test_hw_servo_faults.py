@@ -82,7 +82,9 @@ def test_faulty_replies_never_become_values(emu, bus, kind, value):
 def test_late_reply_in_the_next_window_is_dropped(emu, bus):
     """A reply later than the timeout lands inside a later request's window: dropped, counted,
     never taken for the answer (seen before the fix: 0.000 rad and 57 A, marked fresh)."""
-    emu.set_fault(2, "late", 0.025)  # just past the 20 ms timeout
+    # The reply timeout is 20 ms plus the packet's transfer time (about 4 ms at 57600 baud):
+    # 40 ms late lands well inside the next request's window.
+    emu.set_fault(2, "late", 0.04)
     states, _ = read_for(bus, 1.5)
     assert_only_true_values(states)
     assert bus.replies_dropped[1] + bus.bytes_flushed > 0
