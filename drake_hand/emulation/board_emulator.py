@@ -23,7 +23,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from drake_hand.emulation.pty_port import PtyPort
+from drake_hand.emulation.pty_port import PtyEmulator, PtyPort
 from drake_hand.hardware import board_protocol as bp
 
 
@@ -59,8 +59,10 @@ class _Faults:
     drop: int = 0
 
 
-class BoardEmulator:
+class BoardEmulator(PtyEmulator):
     """The emulated board: ``BoardEmulator().start()``, open ``path`` with pyserial, ``stop()``."""
+
+    thread_name = "board-emulator"
 
     def __init__(self, link_path: str | None = None, period: float = 1.0 / 30.0,
                  firmware_id: int = 0xE0E0_0001, seed: int = 0):
@@ -80,8 +82,7 @@ class BoardEmulator:
         self.reports_sent = 0
         self.brake_commands: list[int] = []  # received masks (last 100)
         self.pings = 0
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._init_life_cycle()
 
     @property
     def path(self) -> str:
@@ -93,24 +94,6 @@ class BoardEmulator:
         return bp.mask_to_bits(self._brake_mask, bp.NUM_BRAKES)
 
     # --- life cycle -----------------------------------------------------------------------
-    def start(self) -> "BoardEmulator":
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._run, name="board-emulator", daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-        self.port.close()
-
-    def __enter__(self) -> "BoardEmulator":
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
-
     # --- sources ------------------------------------------------------------------------------
     def set_state(self, encoder_counts: Sequence[int] | None = None,
                   tof_range_mm: Sequence[int] | None = None,

@@ -121,3 +121,33 @@ class PtyPort:
         self.close()
         with self._lock:
             self._open()
+
+
+class PtyEmulator:
+    """The life cycle an emulator on a `PtyPort` shares: `start()` runs `self._run` (the
+    subclass's I/O loop, which returns once `self._stop` is set) in a daemon thread named
+    `thread_name`; `stop()` ends it and closes `self.port`; usable as a context manager."""
+
+    thread_name = "pty-emulator"
+
+    def _init_life_cycle(self) -> None:
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def start(self):
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._run, name=self.thread_name, daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        self.port.close()
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()

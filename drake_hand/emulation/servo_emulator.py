@@ -32,7 +32,7 @@ from typing import Callable, Sequence
 
 from crc import Calculator, Configuration
 
-from drake_hand.emulation.pty_port import PtyPort
+from drake_hand.emulation.pty_port import PtyEmulator, PtyPort
 from drake_hand.hardware.xm430 import (
     ADDR_HARDWARE_ERROR_STATUS,
     ADDR_ID,
@@ -288,12 +288,14 @@ class EmulatedServo:
         self.set("moving", int(moving))
 
 
-class ServoEmulator:
+class ServoEmulator(PtyEmulator):
     """A Protocol 2.0 bus with emulated XM430-W350-R servos on one pty, served by a thread.
 
     ``ServoEmulator(ids=(1, 2))``; ``start()``; open ``path`` with dynamixel_sdk; ``stop()``.
     Also a context manager.
     """
+
+    thread_name = "servo-emulator"
 
     def __init__(self, ids: Sequence[int] = (1, 2), link_path: str | None = None,
                  physics_period: float = 0.005, seed: int = 0):
@@ -303,8 +305,7 @@ class ServoEmulator:
         self._physics: PhysicsCallback = internal_motor_model
         self._lock = threading.RLock()
         self._rng = random.Random(seed)
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._init_life_cycle()
         self._buf = bytearray()
         self._buf_time = 0.0
         self._corrupt = 0
@@ -322,24 +323,6 @@ class ServoEmulator:
     def path(self) -> str:
         """Device path to open (the link path if given, else /dev/pts/N)."""
         return self.port.path
-
-    def start(self) -> "ServoEmulator":
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._run, name="servo-emulator", daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-        self.port.close()
-
-    def __enter__(self) -> "ServoEmulator":
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
 
     # --- hooks and fault injection ---------------------------------------------------------
     def set_physics(self, callback: PhysicsCallback | None) -> None:
