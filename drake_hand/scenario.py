@@ -2,7 +2,8 @@
 
 A scenario holds everything that varies between experiments: the object (shape, size, mass,
 initial and goal pose), the plant, the servos, the ToF model, the estimator and the controller.
-The hand's geometry lives in `models/hand.sdf`, not here. Lengths in metres, angles in radians,
+The hand's dimensions live in `drake_hand/hand/hand_sdf.py` (written to `models/hand.sdf`); the
+fingertip's ToF module layout, which a study varies, is the `fingertip` section here. Lengths in metres, angles in radians,
 ToF quantities in millimetres (the VL6180X's unit), times in seconds.
 
 Example (see `diagrams/default.yaml`)::
@@ -128,6 +129,31 @@ class ToFConfig:
     # distance before noise; empty = none): a residual calibration error.
     offset_mm: list[float] = dc.field(default_factory=list)
     seed: int = 0
+
+
+@dc.dataclass
+class FingertipConfig:
+    """Where the four ToF modules of each fingertip sit on their arc (radius 15 mm about the
+    contact surface's centre, each beam along the arc's radius: the paper's).
+
+    Angles in degrees from the fingertip's palmar normal toward the distal direction. The
+    modules point at tilt - 1.5 s, tilt - 0.5 s, tilt + 0.5 s, tilt + 1.5 s (s = spacing).
+    The tilt is our estimate (docs/hand_design.md); the spacing is the paper's. The modules
+    are frames only (no collision geometry, inside the PDMS cover), so the layout changes what
+    the beams see and, through the preset grasp's "object ahead of the module arc", where the
+    approach puts the object; not the pads' contact geometry.
+    """
+
+    tof_arc_tilt_deg: float = 60.0
+    tof_spacing_deg: float = 25.0
+
+
+# Module directions (deg) that keep every module on the fingertip: off the tip link, which
+# leaves the arc centre toward the proximal direction (270 deg; the 20 mm wide link covers
+# the 15 mm arc beyond about 228 deg and below about -48 deg).
+FINGERTIP_MODULE_RANGE_DEG = (-45.0, 225.0)
+# Neighbouring modules at least this far apart (deg): a 4.8 mm long VL6180X on the 15 mm arc.
+FINGERTIP_MIN_SPACING_DEG = 18.5
 
 
 # ----------------------------------------------------------------------------- estimator
@@ -278,6 +304,7 @@ class Scenario:
     servo: ServoConfig = dc.field(default_factory=ServoConfig)
     encoders: EncoderConfig = dc.field(default_factory=EncoderConfig)
     tof: ToFConfig = dc.field(default_factory=ToFConfig)
+    fingertip: FingertipConfig = dc.field(default_factory=FingertipConfig)
     estimator: EstimatorConfig = dc.field(default_factory=EstimatorConfig)
     controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
     task: TaskConfig = dc.field(default_factory=TaskConfig)
@@ -630,6 +657,7 @@ def validate(s: Scenario) -> None:
     if t.offset_mm:
         _length("tof.offset_mm", t.offset_mm, 8)
     _positive("tof.d_tact_max_mm", t.d_tact_max_mm)
+    _validate_fingertip(s.fingertip)
     e = s.estimator
     _one_of("estimator.sensing", e.sensing, ("proximity", "tactile", "fiducial"))
     _one_of("estimator.motion_model", e.motion_model, ("replay", "controller"))
@@ -684,6 +712,22 @@ def validate(s: Scenario) -> None:
     _one_of("task.success_axis", s.task.success_axis, ("x", "xy"))
     _positive("task.timeout_after_contact", s.task.timeout_after_contact)
     _validate_world(s.world)
+
+
+def _validate_fingertip(f: FingertipConfig) -> None:
+    lo, hi = FINGERTIP_MODULE_RANGE_DEG
+    if not FINGERTIP_MIN_SPACING_DEG <= f.tof_spacing_deg <= (hi - lo) / 3:
+        raise ScenarioError(
+            f"fingertip.tof_spacing_deg = {f.tof_spacing_deg!r}: must be in "
+            f"[{FINGERTIP_MIN_SPACING_DEG:g}, {(hi - lo) / 3:g}] (modules 4.8 mm long on a "
+            "15 mm arc, all on the fingertip)")
+    half = 1.5 * f.tof_spacing_deg
+    if not lo + half <= f.tof_arc_tilt_deg <= hi - half:
+        raise ScenarioError(
+            f"fingertip.tof_arc_tilt_deg = {f.tof_arc_tilt_deg!r}: must be in "
+            f"[{lo + half:g}, {hi - half:g}] with fingertip.tof_spacing_deg = "
+            f"{f.tof_spacing_deg:g} (every module between {lo:g} and {hi:g} deg, off the "
+            "tip link)")
 
 
 # (field, lowest allowed, highest allowed, lowest inclusive)

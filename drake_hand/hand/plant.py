@@ -26,7 +26,8 @@ from drake_hand.hand.models import (
     object_half_height,
     object_sdf,
 )
-from drake_hand.scenario import Scenario
+from drake_hand.hand.hand_sdf import hand_sdf
+from drake_hand.scenario import FingertipConfig, Scenario
 
 SIDES = ("left", "right")
 JOINT_NAMES = tuple(f"{s}_j{i}" for s in SIDES for i in range(3))
@@ -91,7 +92,10 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
     plant, scene_graph = AddMultibodyPlant(
         plant_config(scenario, time_step, contact_approximation), builder)
     parser = make_parser(plant)
-    (hand,) = parser.AddModels(url=HAND_URL)
+    if scenario.fingertip == FingertipConfig():
+        (hand,) = parser.AddModels(url=HAND_URL)  # models/hand.sdf, the same text
+    else:
+        (hand,) = parser.AddModelsFromString(hand_sdf(scenario.fingertip), "sdf")
     table = parser.AddModels(url=TABLE_URL)[0] if with_table else None
     obj = None
     if with_object:
