@@ -7,7 +7,8 @@ from typing import Optional
 
 import typer
 
-from drake_hand.cli.common import check_number, check_writable, load_scenario_or_exit, write_json
+from drake_hand.cli.common import (check_number, check_writable, fail,
+                                   load_scenario_or_exit, write_json)
 
 
 def register(app: typer.Typer, bench_app: typer.Typer) -> None:
@@ -76,3 +77,62 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             typer.echo(f"variant {name}: {v['decision_ms_median']:.0f} ms median "
                        f"({v['ratio_to_new']:.2f}x the new design)")
         write_json(json_out, r)
+
+    @bench_app.command("beams")
+    def beams(
+        json_out: Optional[Path] = typer.Option(None, "--json", help="Write the results here."),
+        tilts: str = typer.Option("30,45,60,75,90", help="Module-arc tilts (deg), comma-separated."),
+        spacings: str = typer.Option("25", help="Module spacings (deg), comma-separated."),
+        positions: int = typer.Option(7, help="Settled grasps per task, initial to goal."),
+        seeds: str = typer.Option("0:10", help="Generalization tasks: A:B (tuning seeds only, or 'none')."),
+        follows: bool = typer.Option(True, help="Also each layout's own preset grasp (settled)."),
+        closed_loop_seeds: str = typer.Option("none", help="A:B: also the grasps of closed loops (true pose) on the default task, one per seed."),
+        closed_loop_generalization: bool = typer.Option(False, help="Also one closed loop per generalization task."),
+        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML (its task is the default task)."),
+    ):
+        """Fraction of the 8 ToF beams that end on the object (and where the others end) at
+        grasps along the task and generalization tasks, per fingertip module layout."""
+        from drake_hand.experiments.beam_study import beam_study
+        from drake_hand.experiments.machine import machine_info
+        from drake_hand.scenario import ScenarioError
+
+        def floats(option, text):
+            try:
+                return [float(v) for v in text.split(",") if v.strip()]
+            except ValueError:
+                fail(f"{option} = {text!r}: must be comma-separated numbers")
+
+        def seed_range(option, text):
+            if text.strip() == "none":
+                return []
+            from drake_hand.experiments.seeds import SeedError, parse_seeds
+
+            try:
+                ss = parse_seeds(text, 1)
+            except SeedError as e:
+                fail(f"{option}: {e}")
+            if ss.name != "tuning":
+                fail(f"{option} = {text!r}: a study chooses a layout, so tuning seeds (0-999) only")
+            return list(ss.seeds)
+
+        check_number("--positions", positions, minimum=2)
+        check_writable("--json", json_out)
+        t, sp = floats("--tilts", tilts), floats("--spacings", spacings)
+        if not t or not sp:
+            fail("--tilts and --spacings need at least one value each")
+        gen, cl = seed_range("--seeds", seeds), seed_range("--closed-loop-seeds", closed_loop_seeds)
+        sc = load_scenario_or_exit(scenario)
+        try:
+            res = beam_study(sc, tilts=t, spacings=sp, positions=positions, seeds=gen,
+                             follows=follows, closed_loop_seeds=cl,
+                             closed_loop_generalization=closed_loop_generalization,
+                             echo=typer.echo)
+        except ScenarioError as e:
+            fail(str(e))
+        res["machine"] = machine_info()
+        for key, v in res["summary"].items():
+            a = v["all"]
+            typer.echo(f"{key}: on object {a['object']:.2f}, palm {a['palm']:.2f}, other finger "
+                       f"{a['other_finger']:.2f}, own finger {a['own_finger']:.2f}, "
+                       f"nothing {a['nothing']:.2f} ({a['grasps']} grasps)")
+        write_json(json_out, res)
