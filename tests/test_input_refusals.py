@@ -37,6 +37,10 @@ BAD_SCENARIOS = [
     ("controller:\n  samples: 1.5\n", "controller.samples", "1.5"),
     ("plant:\n  time_step: [0.002]\n", "plant.time_step", "0.002"),
     ("tof:\n  mode: 3\n", "tof.mode", "3"),
+    ("fingertip:\n  tof_arc_tilt_deg: 200\n", "fingertip.tof_arc_tilt_deg", "200"),
+    ("fingertip:\n  tof_spacing_deg: 10\n", "fingertip.tof_spacing_deg", "10"),
+    ("fingertip:\n  tof_arc_tilt_deg: .inf\n", "fingertip.tof_arc_tilt_deg", "inf"),
+    ("fingertip:\n  tof_spacing_deg: wide\n", "fingertip.tof_spacing_deg", "wide"),
 ]
 
 
