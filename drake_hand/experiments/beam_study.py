@@ -289,3 +289,52 @@ def _summaries(records, layouts) -> dict:
                 sum(r["pads_touching"] == 2 for r in rs))
             out[key]["all"]["settle_slide_mm_max"] = float(max(r["settle_slide_mm"] for r in rs))
     return out
+
+
+def paired_trials(dir_a, dir_b, sensing: str = "proximity") -> dict:
+    """Two experiments' trials (`drake-hand experiment --out DIR`) paired by seed: success
+    counts, average pose error (successful and failed trials alike), the estimator's beams on
+    the object during manipulation (its expected readings at the estimate), and a two-sided
+    Wilcoxon signed-rank test on the paired pose errors (scipy.stats.wilcoxon)."""
+    import json
+    from pathlib import Path
+
+    from scipy import stats
+
+    def load(d):
+        out = {}
+        for f in sorted(Path(d, "trials").glob("*.json")):
+            r = json.loads(f.read_text())
+            if r.get("sensing") == sensing:
+                out[int(r["seed"])] = r
+        return out
+
+    def beams(r):
+        s = r.get("series", {})
+        b = [v for v, ph in zip(s.get("beams_on_object", []), s.get("phase", []))
+             if ph == 1 and v >= 0]
+        return float(np.mean(b)) if b else None
+
+    a, b = load(dir_a), load(dir_b)
+    seeds = sorted(set(a) & set(b))
+    ea = np.array([a[k]["avg_pose_error_mm"] for k in seeds], float)
+    eb = np.array([b[k]["avg_pose_error_mm"] for k in seeds], float)
+    side = lambda runs, errs: {  # noqa: E731
+        "successes": int(sum(bool(runs[k]["success"]) for k in seeds)),
+        "estimate_lost": int(sum(bool(runs[k].get("estimate_lost")) for k in seeds)),
+        "avg_pose_error_mm_mean": float(np.mean(errs)) if len(errs) else None,
+        "avg_pose_error_mm_median": float(np.median(errs)) if len(errs) else None,
+        "beams_on_object_mean": (float(np.mean([v for v in (beams(runs[k]) for k in seeds)
+                                                if v is not None])) if seeds else None),
+        "per_seed": {int(k): {"success": bool(runs[k]["success"]),
+                              "avg_pose_error_mm": float(runs[k]["avg_pose_error_mm"]),
+                              "beams_on_object_mean": beams(runs[k])} for k in seeds},
+    }
+    out = {"a": str(dir_a), "b": str(dir_b), "sensing": sensing, "seeds": seeds,
+           "a_side": side(a, ea), "b_side": side(b, eb)}
+    if len(seeds) >= 2 and np.any(ea != eb):
+        w = stats.wilcoxon(ea, eb, alternative="two-sided")
+        out["wilcoxon"] = {"statistic": float(w.statistic), "p": float(w.pvalue),
+                           "median_difference_mm_b_minus_a": float(np.median(eb - ea)),
+                           "b_lower_in": int(np.sum(eb < ea)), "n": len(seeds)}
+    return out
