@@ -84,7 +84,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         tilts: str = typer.Option("30,45,60,75,90", help="Module-arc tilts (deg), comma-separated."),
         spacings: str = typer.Option("25", help="Module spacings (deg), comma-separated."),
         positions: int = typer.Option(7, help="Settled grasps per task, initial to goal."),
-        seeds: str = typer.Option("0:10", help="Generalization tasks: A:B (tuning seeds only, or 'none')."),
+        seeds: str = typer.Option("0:10", help="Generalization tasks: seeds and A:B ranges, comma-separated (tuning seeds only), or none."),
         follows: bool = typer.Option(True, help="Also each layout's own preset grasp (settled)."),
         closed_loop_seeds: str = typer.Option("none", help="A:B: also the grasps of closed loops (true pose) on the default task, one per seed."),
         closed_loop_generalization: bool = typer.Option(False, help="Also one closed loop per generalization task."),
@@ -103,17 +103,22 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                 fail(f"{option} = {text!r}: must be comma-separated numbers")
 
         def seed_range(option, text):
+            """'none', or comma-separated seeds and A:B ranges, tuning seeds only."""
             if text.strip() == "none":
                 return []
-            from drake_hand.experiments.seeds import SeedError, parse_seeds
+            from drake_hand.experiments.seeds import TUNING, SeedError, parse_seeds
 
-            try:
-                ss = parse_seeds(text, 1)
-            except SeedError as e:
-                fail(f"{option}: {e}")
-            if ss.name != "tuning":
+            out = []
+            for item in text.split(","):
+                try:
+                    out += ([int(item)] if item.strip().isdigit()
+                            else list(parse_seeds(item, 1).seeds))
+                except SeedError:
+                    fail(f"{option} = {text!r}: must be none, or seeds and A:B ranges, "
+                         "comma-separated")
+            if not all(k in TUNING for k in out):
                 fail(f"{option} = {text!r}: a study chooses a layout, so tuning seeds (0-999) only")
-            return list(ss.seeds)
+            return out
 
         check_number("--positions", positions, minimum=2)
         check_writable("--json", json_out)
