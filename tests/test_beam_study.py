@@ -100,3 +100,19 @@ def test_a_straight_finger_beam_ends_on_the_other_fingers_side_or_nothing():
     cats, _ = c.ends(np.zeros(6), (1.0, -1.0, 0.0))
     assert not np.any(cats == "object")
     assert set(cats) <= {"nothing", "palm", "other_finger", "own_finger", "table"}
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--seeds", "10000:10002"], ["--seeds", "10000:10002", "tuning"]),
+    (["--tilts", "60,200"], ["fingertip.tof_arc_tilt_deg", "200"]),
+    (["--tilts", "sixty"], ["--tilts", "sixty"]),
+])
+def test_bench_beams_refuses_bad_input_in_one_line(args, words):
+    from typer.testing import CliRunner
+
+    from drake_hand.cli import app
+
+    r = CliRunner().invoke(app, ["bench", "beams", *args])
+    assert r.exit_code == 2, r.output
+    line = r.output.strip()
+    assert "\n" not in line and all(w in line for w in words), line
