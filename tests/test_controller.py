@@ -126,6 +126,32 @@ class _ToyRollouts:
         xy[..., 1] = x0[1]
         return np.zeros(acts.shape[:2]), xy
 
+    def close(self):
+        pass
+
+
+class _GatedRollouts(_ToyRollouts):
+    """The toy, but each batch waits until the test opens the gate (a slow decision)."""
+
+    def __init__(self):
+        import threading
+
+        self.gate = threading.Event()
+
+    def run(self, x0, idx, acts):
+        assert self.gate.wait(10.0), "the test never opened the gate"
+        return super().run(x0, idx, acts)
+
+
+def _toy_controller(scenario, rollouts, decisions):
+    ctrl = HybridMPPIController(scenario, rollouts=rollouts, skip_approach=True,
+                                decisions=decisions)
+    ctx = ctrl.CreateDefaultContext()
+    ctrl.GetInputPort("joint_position_measured").FixValue(ctx, np.zeros(6))
+    ctrl.GetInputPort("motor_position_measured").FixValue(ctx, np.array([1.0, 1.0]))
+    ctrl.GetInputPort("object_pose_estimated").FixValue(ctx, [0.0, 0.045, 0.0])
+    return ctrl, ctx
+
 
 def _decide(ctrl, ctx, t):
     ctx.SetTime(t)
@@ -163,3 +189,63 @@ def test_latency_next_period_applies_a_decision_one_period_later(scenario):
     # the toy rewards winding the left motor: the first plan moves it from the held command
     # (rate-limited from 0), so the checks above compare different commands
     assert first.pending_plan[-1][0] > 0.05
+
+
+def test_concurrent_decisions_give_the_inline_commands(scenario):
+    """Decisions in the worker thread ("concurrent", the next update waits for them) command
+    exactly what inline next-period decisions command, period after period, while the
+    estimate moves (the stall rule and the warm start see the same history)."""
+    period = 1.0 / scenario.controller.rate_hz
+    cmds = {}
+    for mode in ("inline", "concurrent"):
+        ctrl, ctx = _toy_controller(scenario, _ToyRollouts(), mode)
+        cmd = ctrl.GetOutputPort("motor_position_command")
+        out = []
+        for k in range(6):
+            ctrl.GetInputPort("object_pose_estimated").FixValue(ctx, [0.001 * k, 0.045, 0.0])
+            _decide(ctrl, ctx, k * period)
+            for dt in (0.0, 0.5 * period, period - 1e-3):
+                ctx.SetTime(k * period + dt)
+                out.append(np.array(cmd.Eval(ctx)))
+        ctrl.close()
+        cmds[mode] = np.array(out)
+    np.testing.assert_array_equal(cmds["concurrent"], cmds["inline"])
+    assert np.ptp(cmds["inline"][:, 0]) > 0.05  # the commands do change over the periods
+
+
+def test_realtime_decisions_never_wait(scenario):
+    """"realtime": an update at which the running decision is not done returns at once, counts
+    a late period and holds the running plan's last command; the decision takes effect at the
+    first update after it is done, and the next one starts there."""
+    period = 1.0 / scenario.controller.rate_hz
+    toy = _GatedRollouts()
+    ctrl, ctx = _toy_controller(scenario, toy, "realtime")
+    cmd = ctrl.GetOutputPort("motor_position_command")
+    _decide(ctrl, ctx, 0.0)  # starts decision 0; nothing to apply yet
+    first = ctrl.get_state(ctx).in_flight
+    assert first is not None and not first.future.done()
+    held = np.array(cmd.Eval(ctx))
+    _decide(ctrl, ctx, period)  # decision 0 still waits at the gate: late, no wait
+    s = ctrl.get_state(ctx)
+    assert s.late_periods == 1 and s.in_flight is first
+    ctx.SetTime(period + 0.5 * period)
+    np.testing.assert_array_equal(cmd.Eval(ctx), held)
+    assert ctrl.GetOutputPort("diagnostics").Eval(ctx).late_periods == 1
+    toy.gate.set()
+    first.future.result(timeout=10.0)
+    _decide(ctrl, ctx, 2 * period)  # decision 0 takes effect; decision 1 starts
+    s = ctrl.get_state(ctx)
+    assert s.late_periods == 1 and s.in_flight is not first and s.t_plan == 2 * period
+    np.testing.assert_array_equal(s.plan, first.future.result().plan)
+    assert np.abs(s.plan[-1] - held).max() > 0.01
+    ctrl.close()
+
+
+def test_background_decisions_need_next_period_latency(scenario):
+    import pytest
+
+    s = dc.replace(scenario, controller=dc.replace(scenario.controller, latency="instant"))
+    with pytest.raises(ValueError, match="latency"):
+        HybridMPPIController(s, rollouts=_ToyRollouts(), decisions="realtime")
+    with pytest.raises(ValueError, match="decisions"):
+        HybridMPPIController(scenario, rollouts=_ToyRollouts(), decisions="sometimes")

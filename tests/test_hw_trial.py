@@ -17,7 +17,7 @@ from drake_hand.station.brakes import StationSimulator
 
 
 class HardwareTrial:
-    def __init__(self, scenario, tmp_path, build: bool = True):
+    def __init__(self, scenario, tmp_path, build: bool = True, decisions: str = "realtime"):
         from drake_hand.experiments.trial import build_trial_diagram
 
         self.rig = EmulatedRig(scenario, tmp_path / "dev")
@@ -25,7 +25,8 @@ class HardwareTrial:
         self.lcm, self.driver = self.rig.lcm, self.rig.driver
         if not build:
             return
-        self.parts = build_trial_diagram(scenario, hardware=True, lcm=self.lcm)
+        self.parts = build_trial_diagram(scenario, hardware=True, lcm=self.lcm,
+                                         decisions=decisions)
         self.sim = StationSimulator(self.parts.diagram, scenario)
         self.sim.initialize()
         self.t0 = time.monotonic()
@@ -33,6 +34,8 @@ class HardwareTrial:
         self.log = []  # (t, estimate, motor command, servo goals, stale, ranges)
 
     def close(self):
+        if hasattr(self, "parts"):
+            self.parts.controller.close()
         self.rig.close()
 
     def out(self, name):
@@ -135,3 +138,25 @@ def test_run_hardware_trial(scenario, tmp_path):
     est = np.array(r["estimates"])
     assert np.all(np.linalg.norm(est[:, 1:3] - scenario.object.initial_xy, axis=1) < 0.015)
     assert np.abs(goals).max() > 0.3, goals  # the approach's first stage reached the servos
+
+
+def test_emulated_hardware_loop_moves_the_object(scenario, tmp_path):
+    """The whole loop with no hand: emulated servos and board (the station's physics), the real
+    driver over ptys, and the trial Diagram on LCM with the controller on its own schedule,
+    through the approach, contact and the first MPPI decisions: the true object comes at least
+    10 mm closer to the goal and the estimate follows it."""
+    from drake_hand.experiments.trial import run_emulated_hardware_trial
+
+    scenario.estimator.sensing = "proximity"
+    scenario.estimator.num_particles = 500
+    lines = []
+    r = run_emulated_hardware_trial(scenario, tmp_path / "dev", duration=60.0,
+                                    echo=lines.append, stop_after_progress=0.010)
+    assert r["t_contact"] > 0, lines[-5:]  # MPPI took over
+    assert r["progress_mm"] >= 10.0, (r["progress_mm"], lines[-5:])
+    phases = [row[1] for row in r["controller"]]
+    assert 2 in phases  # decisions ran (PHASE_MPPI), while the Diagram kept the wall clock
+    assert r["time"] < 60.0
+    true_xy = np.array(r["object_path"])[-1, 1:]
+    est_xy = np.array(r["estimates"])[-1, 1:3]
+    assert np.linalg.norm(est_xy - true_xy) < 0.010, (est_xy, true_xy)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import statistics
 from enum import Enum
 from pathlib import Path
 from typing import Optional
@@ -77,6 +78,31 @@ def _hardware_trial(s, meshcat, duration, html=None):
         write_replay(meshcat, html)
 
 
+def _emulated_trial(s, duration, json_out=None):
+    """`trial --hardware --emulated`: the hardware path end to end with no hand."""
+    import tempfile
+
+    from drake_hand.experiments.trial import run_emulated_hardware_trial
+
+    if s.estimator.sensing == "fiducial":
+        typer.echo("error: --sensing fiducial needs ground truth, which the hardware path does "
+                   "not have (use proximity or tactile with --hardware)", err=True)
+        raise typer.Exit(2)
+    with tempfile.TemporaryDirectory() as d:
+        r = run_emulated_hardware_trial(s, Path(d), duration=duration, echo=typer.echo)
+    decisions = [row[2] for row in r["controller"] if row[1] == 2 and row[2] > 0]
+    typer.echo(f"success            {'yes' if r['success'] else 'no'} (emulator's physics: "
+               f"{r['goal_distance_mm']:.1f} mm from the goal, {r['progress_mm']:.1f} mm "
+               f"closer than at the start)")
+    typer.echo(f"time               {r['time']:.1f} s of wall clock, contact at "
+               f"{r['t_contact']:.1f} s; {r['late_periods']} periods at which a decision was "
+               f"late")
+    if decisions:
+        typer.echo(f"MPPI decision      {statistics.median(decisions):.0f} ms median (as reported "
+                   f"every 0.5 s)")
+    write_json(json_out, {k: v for k, v in r.items() if k not in ("parts", "sim")})
+
+
 def register(app: typer.Typer, bench_app: typer.Typer) -> None:
     _register_report(app)
 
@@ -90,7 +116,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         meshcat: bool = typer.Option(False, "--meshcat", help="Serve the live viewer and print its URL."),
         hardware: bool = typer.Option(False, "--hardware", help="Run on the real hand through the LCM driver."),
         duration: Optional[float] = typer.Option(None, help="Stop after this much (simulated) time."),
-        realtime: bool = typer.Option(False, "--realtime", help="Pace the simulation by the wall clock (decisions still block it; late decisions are counted)."),
+        realtime: bool = typer.Option(False, "--realtime", help="Pace the simulation by the wall clock with the controller on its own schedule, as on the hand (late decisions are counted)."),
+        emulated: bool = typer.Option(False, "--emulated", help="With --hardware: no hand; emulated servos and board (moved by the simulated station) and the driver in this process on LCM memq://. Ends on success, judged by the emulator's physics."),
     ):
         """Run the paper's task once: approach, then MPPI moves the object to the goal."""
         check_number("--seed", seed, minimum=0)
@@ -106,6 +133,12 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
 
             mc = Meshcat()
             typer.echo(f"meshcat: {mc.web_url()}")
+        if emulated and not hardware:
+            typer.echo("error: --emulated needs --hardware", err=True)
+            raise typer.Exit(2)
+        if hardware and emulated:
+            _emulated_trial(s, duration or 120.0, json_out)
+            return
         if hardware:
             _hardware_trial(s, mc, duration or 120.0, html)
             return

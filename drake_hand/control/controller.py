@@ -35,12 +35,27 @@ runs. Samples are rate-limited from the end of the plan that will precede them. 
 the plan takes effect at t (a decision taking no time; the paper's simulation). The approach
 and close phases (scripted, a few ms) are never delayed. `predicted_object_displacement` and the
 stall rule refer to the plan executing over the coming period.
+
+Where a decision runs (the constructor's `decisions`, a property of the run, not of the
+scenario):
+  "inline"      inside the periodic update: simulated time waits for it (simulated trials).
+  "concurrent"  in the controller's worker thread while the Diagram advances; the next update
+                waits for it if it is not done. Results are those of "inline" with next_period
+                latency, sample for sample; only wall time differs.
+  "realtime"    as "concurrent", but an update never waits (the real hand, `trial --realtime`):
+                a decision not done at a period boundary is late, the running plan holds its last
+                command, and the decision takes effect at the first boundary after it is done,
+                where the next one starts (`ControllerDiagnostics.late_periods` counts them).
+In the background modes the decision in flight is a handle in the ControllerState (the Context),
+the rollouts run in helper processes only (`RolloutEngine(local=False)`), and a decision sees
+only what it was given when it started (measurements, nominals, RNG counter).
 """
 
 from __future__ import annotations
 
 import dataclasses as dc
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -71,6 +86,48 @@ class ControllerDiagnostics:
     t_contact: float = -1.0  # s, when MPPI took over (first contact); -1 before
     goal_distance: float = np.nan  # m, from the estimated object position to the goal
     stalled: int = 0  # the stall rule's count (controller.stall_decisions)
+    late_periods: int = 0  # "realtime" decisions: period boundaries at which one was not done
+
+
+DECISION_MODES = ("inline", "concurrent", "realtime")
+
+
+@dc.dataclass(frozen=True)
+class _DecisionInput:
+    """What one MPPI decision starts from (taken at its update; the decision reads nothing
+    else)."""
+
+    x0: np.ndarray  # rollout start state
+    obj_xy: np.ndarray  # estimated object (x, y) at the update, m
+    nominals: np.ndarray  # (K, T, 2) warm start, clipped to the anti-windup band
+    config: int  # the current configuration (for the switching rule)
+    rng_counter: int
+    start: np.ndarray  # (2,) command the new plan follows on
+    set_aside: bool  # the stall rule sets the current configuration aside
+
+
+@dc.dataclass(frozen=True)
+class _Decision:
+    """One MPPI decision's outcome."""
+
+    plan: np.ndarray  # (steps per period, 2) motor commands
+    brakes: np.ndarray  # (6,)
+    config: int
+    nominals: np.ndarray  # the shifted warm start for the next decision
+    dxy: np.ndarray  # (2,) predicted object displacement over the plan's period, m
+    config_costs: tuple
+    decision_ms: float  # wall time of the decision
+
+
+class _InFlight:
+    """The handle of a decision running in the controller's worker thread. Copies of the
+    ControllerState (Context clones) share the one decision."""
+
+    def __init__(self, future: Future):
+        self.future = future
+
+    def __deepcopy__(self, memo):
+        return self
 
 
 @dc.dataclass
@@ -96,23 +153,37 @@ class ControllerState:
     pending_plan: np.ndarray | None = None
     pending_brakes: np.ndarray | None = None
     pending_dxy: np.ndarray | None = None
+    in_flight: _InFlight | None = None  # background modes: the running decision
+    late_periods: int = 0
 
 
 class HybridMPPIController(LeafSystem):
     """See the module docstring. `HybridMPPIController(scenario)` builds its own rollout pool
-    (controller.rollout_processes processes of controller.workers threads); pass `rollouts=` to share one, `workers=` to override,
-    `skip_approach=True` to start in the MPPI phase (tests, mid-task starts)."""
+    (controller.rollout_processes processes of controller.workers threads); pass `rollouts=` to
+    share one, `workers=` to override, `skip_approach=True` to start in the MPPI phase (tests,
+    mid-task starts), `decisions=` ("inline", "concurrent", "realtime") for where decisions
+    run."""
 
     def __init__(self, scenario: Scenario, rollouts: RolloutEngine | None = None,
                  workers: int | None = None, skip_approach: bool = False,
                  stage_settle: float = 0.4,
                  close_rate: float = 0.25, close_timeout: float = 3.0,
-                 contact_tolerance: float = 0.001):
+                 contact_tolerance: float = 0.001, decisions: str = "inline"):
         super().__init__()
         self._scenario = scenario
         c = scenario.controller
+        if decisions not in DECISION_MODES:
+            raise ValueError(f"decisions must be one of {DECISION_MODES}, got {decisions!r}")
+        if decisions != "inline" and c.latency != "next_period":
+            raise ValueError(f"decisions={decisions!r} needs controller.latency next_period "
+                             f"(a background decision cannot take effect at its own instant), "
+                             f"got {c.latency!r}")
+        self._decisions = decisions
         self._period = 1.0 / c.rate_hz
-        self._rollouts = rollouts or RolloutEngine(scenario, workers=workers)
+        self._rollouts = rollouts or RolloutEngine(scenario, workers=workers,
+                                                   local=decisions == "inline")
+        self._worker = (ThreadPoolExecutor(max_workers=1, thread_name_prefix="mppi")
+                        if decisions != "inline" else None)
         self._delayed = c.latency == "next_period"
         self._params = MPPIParams.from_scenario(scenario)
         self._mppi = HybridMPPI(self._params, scenario.object.goal_xy)
@@ -154,6 +225,13 @@ class HybridMPPIController(LeafSystem):
     def rollouts(self) -> RolloutEngine:
         return self._rollouts
 
+    def close(self) -> None:
+        """Waits for a decision in flight, then stops the worker thread and the rollout
+        helper processes (the Diagram may outlive a trial)."""
+        if self._worker is not None:
+            self._worker.shutdown(wait=True)
+        self._rollouts.close()
+
     def get_state(self, context) -> ControllerState:
         return context.get_abstract_state(self._state).get_value()
 
@@ -172,7 +250,7 @@ class HybridMPPIController(LeafSystem):
         out.set_value(ControllerDiagnostics(
             phase=s.phase, config=s.config, config_costs=s.config_costs,
             decision_ms=s.decision_ms, t_contact=s.t_contact, goal_distance=s.goal_distance,
-            stalled=s.stalled))
+            stalled=s.stalled, late_periods=s.late_periods))
 
     def _calc_pred(self, context, out):
         out.SetFromVector(self.get_state(context).predicted_dxy)
@@ -228,9 +306,29 @@ class HybridMPPIController(LeafSystem):
         s.plan, s.t_plan = plan, t
 
     def _mppi_step(self, s: ControllerState, t, q, m, obj) -> None:
-        t0 = time.perf_counter()
         if s.t_contact < 0:
             s.t_contact = t
+        if self._decisions == "inline":
+            inputs = self._decision_input(s, q, m, obj, self._update_stall(s, obj[:2]))
+            s.t_plan = t
+            self._take(s, self._decide(inputs))
+            return
+        if s.in_flight is not None and self._decisions == "realtime" \
+                and not s.in_flight.future.done():
+            s.late_periods += 1  # the running plan holds its last command
+            return
+        set_aside = self._update_stall(s, obj[:2])  # judges the plan that ran until now
+        if s.in_flight is not None:
+            self._apply(s, s.in_flight.future.result())  # re-raises the decision's exception
+            s.in_flight = None
+        else:  # the first decision: hold the last command until its plan takes effect
+            s.plan, s.predicted_dxy = s.plan[-1:].copy(), np.zeros(2)
+        s.t_plan = t
+        inputs = self._decision_input(s, q, m, obj, set_aside)
+        s.in_flight = _InFlight(self._worker.submit(self._decide, inputs))
+
+    def _decision_input(self, s: ControllerState, q, m, obj, set_aside: bool) -> _DecisionInput:
+        """Everything a decision starts from (the RNG counter advances)."""
         if s.nominals is None:
             # Hold the last command (or the measured motors) in every configuration.
             start = s.plan[-1] if s.plan.shape[0] > 0 and np.any(s.plan) else m
@@ -244,33 +342,49 @@ class HybridMPPIController(LeafSystem):
         hi = m + self._windup
         lo = np.minimum(motor_angles_for(self._scenario, q) - self._slack_margin, hi)
         s.nominals = np.clip(s.nominals, lo[None, None, :], hi[None, None, :])
-        x0 = self._rollouts.start_state(q, m, obj)
-        rng = np.random.default_rng([self._seed, s.rng_counter])
+        counter = s.rng_counter
         s.rng_counter += 1
         # The command the new plan follows on: the end of the plan that runs before it.
         before = s.pending_plan if (self._delayed and s.pending_plan is not None) else s.plan
         start = np.clip(before[-1] if before.shape[0] > 0 else m, lo, hi)
-        set_aside = self._update_stall(s, obj[:2])
-        res = self._mppi.plan(s.nominals, s.config, lambda i, a: self._rollouts.run(x0, i, a), rng,
+        return _DecisionInput(x0=self._rollouts.start_state(q, m, obj),
+                              obj_xy=np.asarray(obj[:2], float).copy(),
+                              nominals=s.nominals.copy(), config=s.config, rng_counter=counter,
                               start=start, set_aside=set_aside)
+
+    def _decide(self, d: _DecisionInput) -> _Decision:
+        """One hybrid-MPPI decision from `d` (no controller state is read or written)."""
+        t0 = time.perf_counter()
+        rng = np.random.default_rng([self._seed, d.rng_counter])
+        res = self._mppi.plan(d.nominals, d.config,
+                              lambda i, a: self._rollouts.run(d.x0, i, a), rng,
+                              start=d.start, set_aside=d.set_aside)
         n = self._steps_per_period
-        s.config = res.config
-        plan = res.sequence[:n].copy()
-        brakes = BRAKE_CONFIGS[res.config].copy()
-        s.nominals = self._mppi_shift(res.nominals)
         pred = res.predicted_xy[res.config, min(n, len(res.sequence)) - 1]
-        dxy = (pred - obj[:2]) if np.all(np.isfinite(pred)) else np.zeros(2)
-        s.t_plan = t
+        dxy = (pred - d.obj_xy) if np.all(np.isfinite(pred)) else np.zeros(2)
+        return _Decision(plan=res.sequence[:n].copy(), brakes=BRAKE_CONFIGS[res.config].copy(),
+                         config=res.config, nominals=self._mppi_shift(res.nominals), dxy=dxy,
+                         config_costs=tuple(float(c) for c in res.config_costs),
+                         decision_ms=(time.perf_counter() - t0) * 1e3)
+
+    def _take(self, s: ControllerState, d: _Decision) -> None:
+        """An inline decision at s.t_plan: in effect now ("instant") or at the next update."""
         if not self._delayed:
-            s.plan, s.brakes, s.predicted_dxy = plan, brakes, dxy
-        else:
-            if s.pending_plan is not None:
-                s.plan, s.brakes, s.predicted_dxy = s.pending_plan, s.pending_brakes, s.pending_dxy
-            else:  # the first decision: hold the last command until this plan takes effect
-                s.plan, s.predicted_dxy = s.plan[-1:].copy(), np.zeros(2)
-            s.pending_plan, s.pending_brakes, s.pending_dxy = plan, brakes, dxy
-        s.config_costs = tuple(float(c) for c in res.config_costs)
-        s.decision_ms = (time.perf_counter() - t0) * 1e3
+            self._apply(s, d)
+            return
+        s.config, s.nominals = d.config, d.nominals
+        s.config_costs, s.decision_ms = d.config_costs, d.decision_ms
+        if s.pending_plan is not None:
+            s.plan, s.brakes, s.predicted_dxy = s.pending_plan, s.pending_brakes, s.pending_dxy
+        else:  # the first decision: hold the last command until this plan takes effect
+            s.plan, s.predicted_dxy = s.plan[-1:].copy(), np.zeros(2)
+        s.pending_plan, s.pending_brakes, s.pending_dxy = d.plan, d.brakes, d.dxy
+
+    @staticmethod
+    def _apply(s: ControllerState, d: _Decision) -> None:
+        s.plan, s.brakes, s.predicted_dxy = d.plan, d.brakes, d.dxy
+        s.config, s.nominals = d.config, d.nominals
+        s.config_costs, s.decision_ms = d.config_costs, d.decision_ms
 
     def _update_stall(self, s: ControllerState, obj_xy) -> bool:
         """The stall rule (scenario.controller.stall_decisions): counts decisions whose plan

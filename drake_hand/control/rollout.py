@@ -13,7 +13,9 @@ context clone per call); with more threads rollouts run through
 configuration's samples (the GIL is released). With `controller.rollout_processes` = P > 1 the engine also
 starts P - 1 persistent helper processes, each building its own rollout Diagram and contexts
 from the scenario: every batch is split sample by sample into P parts, one computed here and
-the others in the helpers, with one exchange of arrays per batch (no per-call barriers; the
+the others in the helpers, with one exchange of arrays per batch (with `local=False`, P helpers
+compute all P parts and this process only waits: for a controller deciding in a background
+thread, whose rollouts would otherwise hold the GIL that the simulation thread needs) (no per-call barriers; the
 drake wheel's OpenMP threads spin-wait at theirs, docs/controller.md). Results are identical to
 one process. Fingertip contact is read from the batch states with vectorized planar kinematics
 (pad centres vs the object's outline), so no contact results or geometry queries are evaluated
@@ -60,10 +62,12 @@ class RolloutEngine:
     """Runs batches of rollouts of the rollout Diagram (see the module docstring)."""
 
     def __init__(self, scenario: Scenario, workers: int | None = None,
-                 contact_tolerance: float = 0.001, processes: int | None = None):
+                 contact_tolerance: float = 0.001, processes: int | None = None,
+                 local: bool = True):
         c = scenario.controller
         self.processes = int(c.rollout_processes if processes is None else processes)
-        self._helpers = _start_helpers(scenario, self.processes - 1, workers)
+        self.local = bool(local) or self.processes == 1
+        self._helpers = _start_helpers(scenario, self.processes - int(self.local), workers)
         self.scenario = scenario
         self.time_step = float(c.rollout_time_step)
         self.substeps = max(1, int(round(c.horizon_step / self.time_step)))
@@ -138,21 +142,26 @@ class RolloutEngine:
     def run(self, x0, config_idx, actions):
         """config_idx (n,), actions (n, T, 2) -> (not_in_contact (n, T), object_xy (n, T, 2)).
 
-        With helper processes, sample i goes to part i % P (part 0 is computed here)."""
+        With helper processes, sample i goes to part i % P (part 0 is computed here, or by the
+        first helper with `local=False`)."""
         config_idx = np.asarray(config_idx, int)
         actions = np.asarray(actions, float)
         helpers = self._helpers.connections() if self._helpers is not None else []
-        if not helpers or len(config_idx) < 2:
+        if not helpers or (self.local and len(config_idx) < 2):
             return self.run_local(x0, config_idx, actions)
-        parts = len(helpers) + 1
+        first = int(self.local)  # the part the first helper computes
+        parts = len(helpers) + first
         x0 = np.asarray(x0, float)
-        for p, conn in enumerate(helpers, start=1):
+        busy = [(p, conn) for p, conn in enumerate(helpers, start=first)
+                if len(config_idx[p::parts])]
+        for p, conn in busy:
             conn.send((x0, config_idx[p::parts], actions[p::parts]))
         miss = np.zeros(actions.shape[:2])
         xy = np.zeros(actions.shape[:2] + (2,))
-        miss[0::parts], xy[0::parts] = self.run_local(x0, config_idx[0::parts],
-                                                      actions[0::parts])
-        for p, conn in enumerate(helpers, start=1):
+        if self.local:
+            miss[0::parts], xy[0::parts] = self.run_local(x0, config_idx[0::parts],
+                                                          actions[0::parts])
+        for p, conn in busy:
             result = conn.recv()
             if isinstance(result, BaseException):
                 raise RuntimeError(f"rollout helper process failed: {result!r}")

@@ -15,7 +15,7 @@ import time
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hand.control.controller import PHASE_MPPI
+from drake_hand.control.controller import PHASE_MPPI, make_controller
 from drake_hand.experiments.machine import machine_info, scenario_hash
 from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
 from drake_hand.experiments.seeds import classify, seed_streams
@@ -40,7 +40,8 @@ class TrialParts:
 
 
 def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False,
-                        lcm=None, world: dict | None = None) -> TrialParts:
+                        lcm=None, world: dict | None = None,
+                        decisions: str = "inline") -> TrialParts:
     """The one Diagram: station -> estimator -> controller -> station.
 
     Exported ports follow "{system}.{signal}": the station's `hand.*` (and `sim.*` in
@@ -49,12 +50,15 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
     With `meshcat`, the station's layers (hand, true object green, goal red, beams) plus the
     estimator's (estimate blue, particles orange: "estimator_visualizer") and the controller's
     (free joints magenta: "controller_visualizer") are drawn, all animated in recordings.
+    `decisions` is where the controller's decisions run (control/controller.py: "inline",
+    "concurrent", "realtime").
     """
     builder = DiagramBuilder()
     station = builder.AddSystem(
         MakeHandStation(station_scenario(scenario, world) if world and not hardware
                         else scenario, meshcat=meshcat, hardware=hardware, lcm=lcm))
-    systems = add_trial_systems(builder, scenario, station, meshcat=meshcat)
+    systems = add_trial_systems(builder, scenario, station, meshcat=meshcat,
+                                controller=make_controller(scenario, decisions=decisions))
     estimator, controller = systems.estimator, systems.controller
 
     for i in range(station.num_output_ports()):
@@ -71,20 +75,25 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
 
 
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
-              max_time: float | None = None, realtime: bool = False) -> dict:
+              max_time: float | None = None, realtime: bool = False,
+              decisions: str | None = None) -> dict:
     """Runs the paper's task once in simulation; returns the metrics, the time series and where
     it came from (`provenance`: machine, versions, commit, scenario hash, every seed, the
     world drawn for this seed).
 
-    realtime=True paces the simulation by the wall clock (Simulator target real-time rate 1).
-    A decision still blocks the Diagram while it runs (drake#11093), so the simulation falls
-    behind the wall clock when decisions overrun; `late_decisions` counts the decisions that
-    took longer than the control period (with controller.latency next_period those are the
-    ones the hand would not have had in time)."""
+    realtime=True paces the simulation by the wall clock (Simulator target real-time rate 1)
+    with the controller on its own schedule, as on the hand (decisions "realtime": they run in
+    the controller's worker thread and rollout processes while the simulation goes on; one not
+    done at a period boundary is late, counted in `late_periods`). `decisions` overrides
+    where decisions run (default: "realtime" with realtime=True, else "inline"; "concurrent"
+    gives inline's results with the decision and the simulation overlapping in wall time).
+    `late_decisions` counts the decisions that took longer than the control period."""
+    decision_mode = decisions or ("realtime" if realtime else "inline")
     provenance = {"scenario_hash": scenario_hash(scenario), "machine": machine_info()}
     scenario = _seeded(scenario, seed)
     world = sample_world(scenario.world, seed)
-    parts = build_trial_diagram(scenario, meshcat=meshcat, world=world)
+    parts = build_trial_diagram(scenario, meshcat=meshcat, world=world,
+                                decisions=decision_mode)
     sim = StationSimulator(parts.diagram, scenario)
     if realtime:
         sim.simulator.set_target_realtime_rate(1.0)
@@ -139,7 +148,7 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
         t = round(t + SAMPLE_PERIOD, 9)
         sim.advance_to(t)
     wall = time.perf_counter() - wall0
-    parts.controller.rollouts.close()  # its helper processes (the Diagram may outlive the trial)
+    parts.controller.close()  # its worker and helper processes (the Diagram may outlive it)
     if bar is not None:
         bar.close()
     result = {"sensing": scenario.estimator.sensing,
@@ -161,7 +170,9 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
                                  else None)
     period_ms = 1e3 / scenario.controller.rate_hz
     result["late_decisions"] = int(np.sum(decisions > period_ms))
+    result["late_periods"] = int(ports["controller.diagnostics"].Eval(root).late_periods)
     result["realtime"] = bool(realtime)
+    result["decisions"] = decision_mode
     result["series"] = dc.asdict(series)
     return result
 
@@ -209,15 +220,19 @@ def wait_for_status(lcm, channel: str = "HAND_STATUS", timeout: float = 5.0) -> 
 
 def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 120.0,
                        echo=print, on_step=None, step: float = 1.0 / 30.0,
-                       report_period: float = 0.5) -> dict:
+                       report_period: float = 0.5, until=None) -> dict:
     """Runs estimator + controller on the hardware interface in real time (no ground truth).
 
     The Diagram's time follows the wall clock (advanced every `step` s; `on_step()` is called
     before each advance, e.g. a test's driver.step()). Every `report_period` s a line with the
     estimate (and STATUS STALE when the interface holds the hand) goes to `echo`. Returns the
-    parts, the final time and the estimates [(t, x, y, theta)].
+    parts, the final time, the estimates [(t, x, y, theta)] and the controller's diagnostics
+    [(t, phase, last decision ms, late periods)] at each report. The controller decides on its
+    own schedule ("realtime" decisions), so the Diagram keeps the wall clock. The run ends
+    after `duration` s, or earlier once `until()` (checked every report) is true.
     """
-    parts = build_trial_diagram(scenario, meshcat=meshcat, hardware=True, lcm=lcm)
+    parts = build_trial_diagram(scenario, meshcat=meshcat, hardware=True, lcm=lcm,
+                                decisions="realtime")
     sim = StationSimulator(parts.diagram, scenario)
     if meshcat is not None:
         meshcat.StartRecording(frames_per_second=15.0)
@@ -225,7 +240,8 @@ def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 
     root = sim.context
     est_port = parts.diagram.GetOutputPort("estimator.object_pose_estimated")
     stale_port = parts.diagram.GetOutputPort("hand.status_stale")
-    estimates = []
+    diag_port = parts.diagram.GetOutputPort("controller.diagnostics")
+    estimates, controller = [], []
     wall0 = time.monotonic()
     next_report = 0.0
     t = 0.0
@@ -239,10 +255,71 @@ def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 
                 next_report += report_period
                 est = np.asarray(est_port.Eval(root))
                 estimates.append([t, *est[:3]])
+                d = diag_port.Eval(root)
+                controller.append([t, d.phase, d.decision_ms, d.late_periods])
                 stale = stale_port.Eval(root)[0] > 0.5
                 echo(f"t={t:6.1f} s  estimate ({est[0] * 1e3:6.1f}, {est[1] * 1e3:6.1f}) mm"
                      + ("  STATUS STALE: motion stopped, brakes engaged" if stale else ""))
+                if until is not None and until():
+                    break
             time.sleep(max(0.0, wall0 + t + step - time.monotonic()))
     except KeyboardInterrupt:
         echo(f"interrupted at t = {t:.1f} s (the driver holds the hand once commands stop)")
-    return {"parts": parts, "sim": sim, "time": t, "estimates": estimates}
+    return {"parts": parts, "sim": sim, "time": t, "estimates": estimates,
+            "controller": controller}
+
+
+def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 120.0,
+                                echo=print, stop_after_progress: float | None = None) -> dict:
+    """The paper's task through the whole hardware path with no hand: emulated servos and board
+    on pseudo-terminals moved by the simulated station's physics (its own thread), the real
+    HandDriver and `run_hardware_trial`'s Diagram, in this process on LCM memq://.
+
+    The Diagram sees only what the driver publishes; the emulator's physics is the ground truth
+    that judges the run (the task's success test, as `run_trial`'s) and ends it on success, or
+    once the object has come `stop_after_progress` m closer to the goal (a shorter check).
+    Returns `run_hardware_trial`'s dict plus `success`, `goal_distance_mm` (on the task's
+    success axis), `progress_mm` (how much closer to the goal the object came),
+    `object_path` [(wall s, x, y)] of the true object, `t_contact` and `late_periods`."""
+    from drake_hand.emulation.rig import EmulatedRig
+
+    goal = np.asarray(scenario.object.goal_xy)
+    rig = EmulatedRig(scenario, link_dir)
+    path = []
+    wall0 = time.monotonic()
+
+    start = np.linalg.norm(np.asarray(scenario.object.initial_xy) - goal)
+
+    def reached() -> bool:
+        xy = rig.physics.object_pose()[:2]
+        path.append([time.monotonic() - wall0, *xy])
+        if (stop_after_progress is not None
+                and start - np.linalg.norm(xy - goal) >= stop_after_progress):
+            return True
+        return goal_errors(xy, goal, scenario.task.success_axis)[0] < scenario.task.success_distance
+
+    def step():
+        rig.driver.step()
+        if rig.physics.error is not None:
+            raise RuntimeError(f"emulated physics failed: {rig.physics.error!r}")
+
+    try:
+        for _ in range(50):
+            step()
+            if wait_for_status(rig.lcm, rig.cfg.status_channel, timeout=0.1):
+                break
+        else:
+            raise RuntimeError("no status from the driver on the emulated hand")
+        r = run_hardware_trial(scenario, rig.lcm, duration=duration, echo=echo, on_step=step,
+                               until=reached)
+        diag = r["parts"].diagram.GetOutputPort("controller.diagnostics").Eval(r["sim"].context)
+        r["parts"].controller.close()
+    finally:
+        rig.close()
+    xy = np.asarray(path[-1][1:])
+    r.update(success=bool(goal_errors(xy, goal, scenario.task.success_axis)[0]
+                          < scenario.task.success_distance),
+             progress_mm=float((start - np.linalg.norm(xy - goal)) * 1e3), object_path=path, late_periods=int(diag.late_periods),
+             t_contact=float(diag.t_contact),
+             goal_distance_mm=float(goal_errors(xy, goal, scenario.task.success_axis)[0] * 1e3))
+    return r
