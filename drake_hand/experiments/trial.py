@@ -146,6 +146,8 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
               "seed": seed if seed is not None else scenario.estimator.seed,
               "seed_set": classify([seed]) if seed is not None else "scenario",
               "seeds": _streams(scenario, seed), "world": world, "goal_xy": goal.tolist(),
+              "success_axis": task.success_axis,
+              "success_distance_mm": task.success_distance * 1e3,
               **provenance}
     result.update(summarize(series, goal, first_contact, success_time,
                             scenario.estimator.sensing, task.success_axis))
