@@ -289,8 +289,8 @@ def with_legend(page: str, result: dict | None = None) -> str:
     box = ('<div id="drake-hand-legend" style="position:fixed;left:8px;bottom:8px;z-index:10;'
            'background:rgba(255,255,255,0.85);font:12px sans-serif;padding:6px 8px;'
            f'border:1px solid #999;max-width:360px">{rows}{info}'
-           '<div style="color:#666">Play or scrub the animation from the Meshcat controls '
-           '(Animations, top right).</div></div>')
+           '<div style="color:#666">Play, pause or scrub (the time slider) the animation under '
+           'Open Controls, Animations (top right).</div></div>')
     values = replay_values(result)
     if values is not None:
         box += ('<div id="drake-hand-live" style="position:fixed;left:8px;top:8px;z-index:10;'
