@@ -143,7 +143,7 @@ def replay_values(result: dict | None, max_samples: int = MAX_REPLAY_SAMPLES) ->
         "config": ints["config"],
         "config_labels": config_labels() if ints["config"] is not None else None,
         "ess": None if ess is None or sensing == "fiducial" else np.round(ess, 1).tolist(),
-        "beams_on_object": ints["beams_on_object"] if sensing == "proximity" else None,
+        "beams_on_object": None if sensing == "fiducial" else ints["beams_on_object"],
         "first_contact_time_s": (result or {}).get("first_contact_time_s"),
     }
 
