@@ -160,7 +160,13 @@ console.log(JSON.stringify({{
   mismatch: R.lines(S, clock(4.23, 20.0), R.valuesAt(S, 4.23)),
   nowin: R.animationClock({{}}), empty: R.animationClock({{viewer: {{animator: {{time: 0,
       actions: []}}}}}}), nan: R.animationClock({{viewer: {{animator: {{time: "x",
-      actions: [{{}}]}}}}}}), ok: clock(4.23, 7.9)}}));
+      actions: [{{}}]}}}}}}), ok: clock(4.23, 7.9),
+  stale: R.animationClock({{viewer: {{animator: {{time: 1.0, playing: true,
+      actions: [{{time: 3.0}}, {{time: 2.0}}]}}}}}}),
+  agree: R.animationClock({{viewer: {{animator: {{time: 3.0, playing: true,
+      actions: [{{time: 3.0}}, {{time: 2.0}}]}}}}}}),
+  ended: R.animationClock({{viewer: {{animator: {{time: 7.9, playing: false,
+      actions: [{{time: 0.0}}]}}}}}})}}));
 """)
     assert got["idx"] == [0, 0, 1, 42, 43, 79, 79]
     v, s = got["v"], r["series"]
@@ -181,6 +187,10 @@ console.log(JSON.stringify({{
     assert got["nowin"] == {"ok": False, "why": "the page has no Meshcat viewer.animator"}
     assert not got["empty"]["ok"] and got["empty"]["loading"]
     assert not got["nan"]["ok"] and got["ok"]["ok"] and got["ok"]["time"] == 4.23
+    # playing, the clock must agree with the actions' latest time; once ended (paused, actions
+    # reset to 0 while the scene keeps the last pose) the clock alone counts
+    assert not got["stale"]["ok"] and "disagrees" in got["stale"]["why"]
+    assert got["agree"]["ok"] and got["ended"]["ok"] and got["ended"]["time"] == 7.9
 
 
 @pytest.mark.skipif(NODE is None, reason="no node on this machine")

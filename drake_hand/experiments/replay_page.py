@@ -173,6 +173,12 @@ OVERLAY_JS = r"""
     if (typeof a.time !== "number" || !isFinite(a.time) || !Array.isArray(a.actions))
       return {ok: false, why: "viewer.animator.time is not a number"};
     if (!a.actions.length) return {ok: false, loading: true, why: "no animation is loaded"};
+    // While playing, Animator.update sets time to its actions' latest time: a clock that
+    // disagrees with them is not the one playing the scene.
+    const times = a.actions.map((x) => x && x.time).filter((x) => typeof x === "number");
+    if (a.playing && times.length && Math.abs(Math.max(...times) - a.time) > 0.25)
+      return {ok: false, why: "viewer.animator.time (" + a.time.toFixed(2) +
+              " s) disagrees with its actions (" + Math.max(...times).toFixed(2) + " s)"};
     return {ok: true, time: a.time, playing: !!a.playing,
             duration: typeof a.duration === "number" ? a.duration : null};
   }
