@@ -128,6 +128,15 @@ def test_results_without_success_axis_infer_it_from_the_final_distances():
     assert replay_values(r)["goal_test_mm"] is None  # equal: planar (xy), one distance
 
 
+def test_non_finite_values_become_null_so_the_page_json_parses():
+    r = _result()
+    r["series"]["est_xy"][5] = [float("nan"), 0.0]
+    r["series"]["est_std"][6] = [float("inf"), 0.001]
+    S = _embedded(with_legend(PAGE, r))  # JSON.parse (unlike json.loads) rejects NaN
+    assert S["pose_error_mm"][5] is None and S["est_std_mm"][6] == [None, 1.0]
+    assert "NaN" not in json.dumps(S) and "Infinity" not in json.dumps(S)
+
+
 def test_series_lacking_keys_leave_them_out():
     r = _result()
     for key in ("est_std", "config", "ess", "beams_on_object"):
@@ -179,7 +188,8 @@ console.log(JSON.stringify({{
     assert not got["before"]["ok"]
     text = "\n".join(got["lines"])
     assert text.startswith("t = 4.23 s simulated")
-    assert f"estimate pose error: {err:.1f} mm" in text and "phase: manipulation" in text
+    assert f"estimate pose error: {err:.1f} mm" in text
+    assert "phase: manipulation (MPPI); first contact at 3.0 s" in text
     assert "brake configuration: left_j2 + right_j0 free" in text
     assert "success below 1.0 mm along x" in text
     assert any("warning" in line for line in got["mismatch"])

@@ -69,6 +69,11 @@ def config_labels() -> dict[str, str]:
             for k, brakes in enumerate(BRAKE_CONFIGS)}
 
 
+def _finite(a: np.ndarray) -> list:
+    """`a` as nested lists with NaN and infinities as None (JSON has no NaN: the box shows n/a)."""
+    return np.where(np.isfinite(a), a, None).tolist()
+
+
 def _success_axis(result: dict) -> str | None:
     """The trial's task.success_axis; for results recorded without it, "x" when the final
     distance along x differs from the planar one (they are equal only for "xy")."""
@@ -110,7 +115,7 @@ def replay_values(result: dict | None, max_samples: int = MAX_REPLAY_SAMPLES) ->
         return a.reshape(n, width)[idx] if width else a[idx]
 
     def mm(a):
-        return None if a is None else np.round(a * 1e3, 2).tolist()
+        return None if a is None else _finite(np.round(a * 1e3, 2))
 
     true_xy, est_xy = column("true_xy", 2), column("est_xy", 2)
     std = column("est_std", 2)
@@ -139,10 +144,10 @@ def replay_values(result: dict | None, max_samples: int = MAX_REPLAY_SAMPLES) ->
         "goal_mm": goal_mm,
         "goal_test_mm": goal_test_mm,
         "success_distance_mm": (result or {}).get("success_distance_mm"),
-        "est_std_mm": None if std is None else np.round(std * 1e3, 2).tolist(),
+        "est_std_mm": mm(std),
         "config": ints["config"],
         "config_labels": config_labels() if ints["config"] is not None else None,
-        "ess": None if ess is None or sensing == "fiducial" else np.round(ess, 1).tolist(),
+        "ess": None if ess is None or sensing == "fiducial" else _finite(np.round(ess, 1)),
         "beams_on_object": None if sensing == "fiducial" else ints["beams_on_object"],
         "first_contact_time_s": (result or {}).get("first_contact_time_s"),
     }
@@ -215,7 +220,9 @@ OVERLAY_JS = r"""
                S.t[S.t.length - 1].toFixed(1) + " s; values may not match the scene");
     if (!v.ok) { out.push(v.why + ": no values shown"); return out; }
     out.push("values of the sample at " + v.sample_t.toFixed(2) + " s");
-    if (v.phase !== null) out.push("phase: " + v.phase);
+    if (v.phase !== null)
+      out.push("phase: " + v.phase + (typeof S.first_contact_time_s === "number" ?
+               "; first contact at " + S.first_contact_time_s.toFixed(1) + " s" : ""));
     if (v.pose_error_mm !== null) out.push(S.pose_error_label + ": " + fmt(v.pose_error_mm, " mm"));
     if (v.est_std_mm !== null)
       out.push("estimate std (x, y): " + fmt(v.est_std_mm[0], "") + ", " +
