@@ -85,10 +85,20 @@ def test_command_goes_out_and_status_reflects_it(rig):
 
 
 def test_status_rate_is_30hz(rig):
+    """A status goes out once per 1/30 s of the driver's clock, however often it is stepped
+    (the driver's injectable clock, advanced by the test: no wall-time assertion)."""
     drv, _, _, lc, statuses = rig
-    n0 = len(statuses)
-    run_for(drv, lc, 1.0, command())
-    assert 26 <= len(statuses) - n0 <= 32
+    now = [time.monotonic() + 1.0]
+    drv.clock = lambda: now[0]
+    for steps_per_s, expected in ((100, 30), (30, 30), (10, 10)):
+        n0 = len(statuses)
+        for _ in range(steps_per_s):  # one second of the driver's clock
+            lc.publish(drv.cfg.command_channel, command())
+            drv.step()
+            now[0] += 1.0 / steps_per_s
+        drv.step()  # dispatch the last status to the test's subscriber
+        now[0] += 1e-6
+        assert abs(len(statuses) - n0 - expected) <= 1, (steps_per_s, len(statuses) - n0)
 
 
 def test_command_timeout_enters_safe_state_and_recovers(rig):

@@ -278,8 +278,12 @@ class HandDriver:
             self.servos.write_goal_positions(self._goal)
             self.board.send_brakes(self._brakes)
 
-        if now - self._last_publish >= 1.0 / self.cfg.status_rate - 1e-4:
-            self._last_publish = now
+        period = 1.0 / self.cfg.status_rate
+        if now - self._last_publish >= period - 1e-4:
+            # Keep the status schedule's phase when stepped faster than the rate (extra steps
+            # at a command's expiry, a caller's own loop); restart it after a gap.
+            gap = now - self._last_publish
+            self._last_publish = now if gap > 2 * period else self._last_publish + period
             return self.publish_status()
         return None
 
