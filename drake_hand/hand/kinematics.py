@@ -10,10 +10,11 @@ import dataclasses as dc
 
 import numpy as np
 
+from drake_hand.hand.hand_sdf import R_PAD
 from drake_hand.hand.plant import JOINT_NAMES, make_hand_plant
 from drake_hand.scenario import Box, Scenario
 
-PAD_RADIUS = 0.030  # m, the contact surface about the module-arc centre (models/hand.sdf)
+PAD_RADIUS = R_PAD  # m, the contact surface about the module-arc centre (models/hand.sdf)
 
 
 @dc.dataclass
