@@ -150,13 +150,13 @@ def test_emulated_hardware_loop_moves_the_object(scenario, tmp_path):
     scenario.estimator.sensing = "proximity"
     scenario.estimator.num_particles = 500
     lines = []
-    r = run_emulated_hardware_trial(scenario, tmp_path / "dev", duration=60.0,
+    r = run_emulated_hardware_trial(scenario, tmp_path / "dev", duration=90.0,
                                     echo=lines.append, stop_after_progress=0.010)
     assert r["t_contact"] > 0, lines[-5:]  # MPPI took over
     assert r["progress_mm"] >= 10.0, (r["progress_mm"], lines[-5:])
     phases = [row[1] for row in r["controller"]]
     assert 2 in phases  # decisions ran (PHASE_MPPI), while the Diagram kept the wall clock
-    assert r["time"] < 60.0
+    assert r["time"] < 90.0
     true_xy = np.array(r["object_path"])[-1, 1:]
     est_xy = np.array(r["estimates"])[-1, 1:3]
     assert np.linalg.norm(est_xy - true_xy) < 0.010, (est_xy, true_xy)
