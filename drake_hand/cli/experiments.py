@@ -40,7 +40,9 @@ def _summary_lines(r: dict) -> list[str]:
         f"{f(r['real_time_factor'], '', '{:.2f}')})",
         f"MPPI decision      {f(r.get('decision_ms_median'), ' ms', '{:.0f}')} median, "
         f"{f(r.get('decision_ms_p95'), ' ms', '{:.0f}')} p95; "
-        f"{r.get('late_decisions', 0)} longer than the control period",
+        f"{r.get('late_decisions', 0)} longer than the control period"
+        + (f"; decisions {r['decisions']}, late at {r.get('late_periods', 0)} period boundaries"
+           if r.get("decisions", "inline") != "inline" else ""),
     ]
 
 
