@@ -119,6 +119,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         hardware: bool = typer.Option(False, "--hardware", help="Run on the real hand through the LCM driver."),
         duration: Optional[float] = typer.Option(None, help="Stop after this much (simulated) time."),
         realtime: bool = typer.Option(False, "--realtime", help="Pace the simulation by the wall clock with the controller on its own schedule, as on the hand (late decisions are counted)."),
+        decisions: Optional[str] = typer.Option(None, help="Where MPPI decisions run: inline (simulated time waits for each), concurrent (in a worker thread while the simulation advances; the same results), realtime (never waited for). Default: realtime with --realtime, else inline."),
         emulated: bool = typer.Option(False, "--emulated", help="With --hardware: no hand; emulated servos and board (moved by the simulated station) and the driver in this process on LCM memq://. Ends on success, judged by the emulator's physics."),
     ):
         """Run the paper's task once: approach, then MPPI moves the object to the goal."""
@@ -135,6 +136,17 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
 
             mc = Meshcat()
             typer.echo(f"meshcat: {mc.web_url()}")
+        if decisions is not None and decisions not in ("inline", "concurrent", "realtime"):
+            typer.echo(f"error: --decisions must be inline, concurrent or realtime, got "
+                       f"{decisions!r}", err=True)
+            raise typer.Exit(2)
+        background = decisions in ("concurrent", "realtime") or (
+            decisions is None and (realtime or hardware))
+        if background and s.controller.latency != "next_period":
+            typer.echo(f"error: controller.latency = {s.controller.latency!r} cannot run with "
+                       f"decisions off the simulation's clock (--realtime, --hardware, "
+                       f"--decisions); use next_period", err=True)
+            raise typer.Exit(2)
         if emulated and not hardware:
             typer.echo("error: --emulated needs --hardware", err=True)
             raise typer.Exit(2)
@@ -146,7 +158,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             return
         from drake_hand.experiments.trial import run_trial
 
-        result = run_trial(s, meshcat=mc, seed=seed, max_time=duration, realtime=realtime)
+        result = run_trial(s, meshcat=mc, seed=seed, max_time=duration, realtime=realtime,
+                           decisions=decisions)
         for line in _summary_lines(result):
             typer.echo(line)
         write_json(json_out, result)
