@@ -149,6 +149,7 @@ def test_emulated_hardware_loop_moves_the_object(scenario, tmp_path):
 
     scenario.estimator.sensing = "proximity"
     scenario.estimator.num_particles = 500
+    scenario.controller.rollout_processes = 2  # the default: both cores, none in this process
     lines = []
     r = run_emulated_hardware_trial(scenario, tmp_path / "dev", duration=90.0,
                                     echo=lines.append, stop_after_progress=0.010)

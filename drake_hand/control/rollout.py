@@ -66,7 +66,7 @@ class RolloutEngine:
                  local: bool = True):
         c = scenario.controller
         self.processes = int(c.rollout_processes if processes is None else processes)
-        self.local = bool(local) or self.processes == 1
+        self.local = bool(local)  # False: every part in a helper, even with one process
         self._helpers = _start_helpers(scenario, self.processes - int(self.local), workers)
         self.scenario = scenario
         self.time_step = float(c.rollout_time_step)
