@@ -12,6 +12,7 @@ import typer
 from drake_hand.cli.common import (
     check_number,
     check_writable,
+    fail,
     load_scenario_or_exit,
     write_json,
     write_replay,
@@ -57,10 +58,6 @@ def _hardware_trial(s, meshcat, duration, html=None):
     from drake_hand.scenario import load_hardware_config
     from drake_hand.station.hardware_interface import describe_status, make_drake_lcm
 
-    if s.estimator.sensing == "fiducial":
-        typer.echo("error: --sensing fiducial needs ground truth, which only the simulated "
-                   "station has (use proximity or tactile with --hardware)", err=True)
-        raise typer.Exit(2)
     try:
         cfg = load_hardware_config()
     except ConfigError as e:
@@ -86,10 +83,6 @@ def _emulated_trial(s, duration, json_out=None):
 
     from drake_hand.experiments.trial import run_emulated_hardware_trial
 
-    if s.estimator.sensing == "fiducial":
-        typer.echo("error: --sensing fiducial needs ground truth, which the hardware path does "
-                   "not have (use proximity or tactile with --hardware)", err=True)
-        raise typer.Exit(2)
     with tempfile.TemporaryDirectory() as d:
         r = run_emulated_hardware_trial(s, Path(d), duration=duration, echo=typer.echo)
     decisions = [row[2] for row in r["controller"] if row[1] == 2 and row[2] > 0]
@@ -130,26 +123,26 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         s = load_scenario_or_exit(scenario)
         if sensing is not None:
             s.estimator.sensing = sensing.value
+        from drake_hand.control.controller import DECISION_MODES
+
+        if decisions is not None and decisions not in DECISION_MODES:
+            fail(f"--decisions must be one of {', '.join(DECISION_MODES)}, got {decisions!r}")
+        background = decisions in ("concurrent", "realtime") or (
+            decisions is None and (realtime or hardware))
+        if background and s.controller.latency != "next_period":
+            fail(f"controller.latency = {s.controller.latency!r} cannot run with decisions off "
+                 f"the simulation's clock (--realtime, --hardware, --decisions); use next_period")
+        if emulated and not hardware:
+            fail("--emulated needs --hardware")
+        if hardware and s.estimator.sensing == "fiducial":
+            fail("--sensing fiducial needs ground truth, which only the simulated station has "
+                 "(use proximity or tactile with --hardware)")
         mc = None
         if html is not None or meshcat:
             from pydrake.geometry import Meshcat
 
             mc = Meshcat()
             typer.echo(f"meshcat: {mc.web_url()}")
-        if decisions is not None and decisions not in ("inline", "concurrent", "realtime"):
-            typer.echo(f"error: --decisions must be inline, concurrent or realtime, got "
-                       f"{decisions!r}", err=True)
-            raise typer.Exit(2)
-        background = decisions in ("concurrent", "realtime") or (
-            decisions is None and (realtime or hardware))
-        if background and s.controller.latency != "next_period":
-            typer.echo(f"error: controller.latency = {s.controller.latency!r} cannot run with "
-                       f"decisions off the simulation's clock (--realtime, --hardware, "
-                       f"--decisions); use next_period", err=True)
-            raise typer.Exit(2)
-        if emulated and not hardware:
-            typer.echo("error: --emulated needs --hardware", err=True)
-            raise typer.Exit(2)
         if hardware and emulated:
             _emulated_trial(s, duration or 120.0, json_out)
             return

@@ -322,7 +322,7 @@ class HybridMPPIController(LeafSystem):
             self._apply(s, s.in_flight.future.result())  # re-raises the decision's exception
             s.in_flight = None
         else:  # the first decision: hold the last command until its plan takes effect
-            s.plan, s.predicted_dxy = s.plan[-1:].copy(), np.zeros(2)
+            self._hold_last_command(s)
         s.t_plan = t
         inputs = self._decision_input(s, q, m, obj, set_aside)
         s.in_flight = _InFlight(self._worker.submit(self._decide, inputs))
@@ -372,19 +372,28 @@ class HybridMPPIController(LeafSystem):
         if not self._delayed:
             self._apply(s, d)
             return
-        s.config, s.nominals = d.config, d.nominals
-        s.config_costs, s.decision_ms = d.config_costs, d.decision_ms
+        self._record(s, d)
         if s.pending_plan is not None:
             s.plan, s.brakes, s.predicted_dxy = s.pending_plan, s.pending_brakes, s.pending_dxy
         else:  # the first decision: hold the last command until this plan takes effect
-            s.plan, s.predicted_dxy = s.plan[-1:].copy(), np.zeros(2)
+            self._hold_last_command(s)
         s.pending_plan, s.pending_brakes, s.pending_dxy = d.plan, d.brakes, d.dxy
 
-    @staticmethod
-    def _apply(s: ControllerState, d: _Decision) -> None:
+    @classmethod
+    def _apply(cls, s: ControllerState, d: _Decision) -> None:
+        """The decision's plan runs from now."""
         s.plan, s.brakes, s.predicted_dxy = d.plan, d.brakes, d.dxy
+        cls._record(s, d)
+
+    @staticmethod
+    def _record(s: ControllerState, d: _Decision) -> None:
+        """What a decision sets besides its plan: configuration, warm start, costs, time."""
         s.config, s.nominals = d.config, d.nominals
         s.config_costs, s.decision_ms = d.config_costs, d.decision_ms
+
+    @staticmethod
+    def _hold_last_command(s: ControllerState) -> None:
+        s.plan, s.predicted_dxy = s.plan[-1:].copy(), np.zeros(2)
 
     def _update_stall(self, s: ControllerState, obj_xy) -> bool:
         """The stall rule (scenario.controller.stall_decisions): counts decisions whose plan
