@@ -1,14 +1,16 @@
 """Particle-filter math (paper Sec. III-C, IV-A/B): beam sensor model, resampling, moments.
 
-Pure numpy / scipy, no Drake. Ranges are in mm (the VL6180X's unit, 0..255); particle
-states are object positions in W [m] (optionally with a yaw angle [rad] as third column).
+numpy / scipy, with the likelihood's per-entry arithmetic in numba-compiled loops; no Drake.
+Ranges are in mm (the VL6180X's unit, 0..255); particle states are object positions in W [m] (optionally with a yaw angle [rad] as third column).
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from scipy.special import ndtr
 
+from drake_hand.geometry.raycast import NJIT
 from drake_hand.sensing.vl6180x import tactile_truncate  # noqa: F401  (one implementation)
 
 __all__ = [
@@ -36,10 +38,11 @@ def beam_log_likelihood(
 ) -> np.ndarray:
     """log p(z | x_i) = sum_j log(eta_ij (w1 N(z_j; z*_ij, sigma^2) + w2 U(z_j; 0, z_max))).
 
-    z_meas (M,) measured ranges [mm]; z_exp (N, M) expected ranges [mm] per particle (a miss
-    should be passed as the device's no-target value, e.g. z_max; +inf is tolerated and
-    reduces that beam to the uniform term). sigma [mm]. valid_mask (M,) bool: False beams are
-    skipped (contribute 0). Returns (N,) log-likelihoods (finite for finite inputs).
+    z_meas (M,) measured ranges [mm]; z_exp (N, M) (or (M,)) expected ranges [mm] per
+    particle (a miss should be passed as the device's no-target value, e.g. z_max; +inf is
+    tolerated and reduces that beam to the uniform term). sigma [mm]. valid_mask (M,) bool:
+    False beams are skipped (contribute 0). Returns (N,) log-likelihoods (finite for finite
+    inputs).
 
     shared: optional (z_common (M,), distinct (N, M) bool), a promise that z_exp[i, j] ==
     z_common[j] wherever distinct[i, j] is False (e.g. beams that end on the hand, not the
@@ -55,9 +58,11 @@ def beam_log_likelihood(
     z_exp = np.asarray(z_exp, dtype=float)
     if z_exp.shape[-1] != z_meas.shape[-1]:
         raise ValueError(f"z_exp {z_exp.shape} does not match z_meas {z_meas.shape}")
+    if z_exp.ndim not in (1, 2):
+        raise ValueError(f"z_exp must be (M,) or (N, M), got {z_exp.shape}")
     if shared is not None:
         z_common, distinct = np.asarray(shared[0], float), np.asarray(shared[1], bool)
-    # A beam mask leaves the (N, M) array with beam-major strides (numpy's boolean indexing).
+    # The summation order of the first version's np.sum(axis=-1), see _sum_terms.
     rows = z_exp.ndim == 1 or (valid_mask is None and z_exp.flags.c_contiguous)
     if valid_mask is not None:
         valid_mask = np.asarray(valid_mask, dtype=bool)
@@ -65,29 +70,25 @@ def beam_log_likelihood(
         z_exp = z_exp[..., valid_mask]
         if shared is not None:
             z_common, distinct = z_common[valid_mask], distinct[..., valid_mask]
+    out_shape = z_exp.shape[:-1]
     if z_meas.size == 0:
-        return np.zeros(z_exp.shape[:-1])
-    # Beam-major: (M, ...) views, so the sum over beams adds whole rows (the filter's arrays
-    # are stored that way already, see BeamSensorModel.expected_readings).
-    z_col = z_meas.reshape((-1,) + (1,) * (z_exp.ndim - 1))
-    z_t = np.moveaxis(z_exp, -1, 0)
+        return np.zeros(out_shape)
+    # Beam-major (M, N) views (the filter's arrays are stored that way already, see
+    # BeamSensorModel.expected_readings).
+    m = z_meas.shape[0]
+    z_t = z_exp.reshape(-1, m).T
     if shared is None:
-        return _sum_over_beams(_beam_log_terms(z_col, z_t, sigma, w1, w2, z_max), rows)
-    # Beams on which some particle sees something else than the common reading are evaluated
-    # per particle, the others once.
-    distinct_t = np.moveaxis(distinct, -1, 0)
-    per_particle = distinct_t.reshape(distinct_t.shape[0], -1).any(axis=1)
-    if per_particle.all():
-        return _sum_over_beams(_beam_log_terms(z_col, z_t, sigma, w1, w2, z_max), rows)
-    terms = np.empty(z_t.shape)
-    common = ~per_particle
-    terms[common] = _beam_log_terms(z_col[common], z_common[common].reshape(z_col[common].shape),
-                                    sigma, w1, w2, z_max)
-    if per_particle.any():
-        terms[per_particle] = _beam_log_terms(z_col[per_particle], z_t[per_particle], sigma, w1,
-                                              w2, z_max)
-    return _sum_over_beams(terms, rows)
+        z_common, distinct_t = z_meas, _ALL_DISTINCT
+    else:
+        distinct_t = distinct.reshape(-1, m).T
+    terms = _log_terms(z_meas, z_t, z_common, distinct_t, shared is not None,
+                       float(sigma), float(w1), float(w2), float(z_max))
+    if m > 8 and rows:
+        return np.ascontiguousarray(terms.T).sum(axis=-1).reshape(out_shape)
+    return _sum_terms(terms, rows and m == 8).reshape(out_shape)
 
+
+_ALL_DISTINCT = np.ones((1, 1), bool)  # placeholder `distinct` when nothing is shared
 
 # Phi(x) rounds to exactly 1.0 for x >= _NDTR_ONE, and Phi(x) for x <= -_NDTR_ONE is below half
 # a unit in the last place of any mass in [0.5, 1] (so subtracting it changes nothing): the
@@ -96,71 +97,139 @@ _NDTR_ONE = 8.5
 assert ndtr(_NDTR_ONE) == 1.0 and ndtr(-_NDTR_ONE) < 0.25 * np.spacing(0.5)
 
 
-def _beam_log_terms(z_meas, z_exp, sigma, w1, w2, z_max) -> np.ndarray:
-    """log(eta (w1 N(z; z*, sigma^2) + w2 / z_max)) elementwise (z_meas broadcast on z_exp).
+def _log_terms(z_meas, z_t, z_common, distinct_t, use_shared, sigma, w1, w2, z_max):
+    """log(eta (w1 N(z; z*, sigma^2) + w2 / z_max)) per beam and particle, (M, N).
 
     The formula of the module's first version, operation for operation (the same numbers to
-    the last bit), with fewer temporaries, and Phi evaluated only where it is not exactly 1
-    (or negligible) in double precision."""
+    the last bit). The arithmetic runs in compiled loops (`_terms_prepare`, `_terms_mass`,
+    `_terms_scatter`) over the entries that need it: with `use_shared`, the per-particle
+    entries (distinct_t) and one common entry per beam; Phi only where it is not exactly 1
+    (or negligible). The transcendental functions (exp, log1p, log, Phi) run as numpy /
+    scipy calls on the packed entries, so that their results are numpy's and scipy's
+    (numpy's SIMD exp and log differ from the C library's in the last bit)."""
     inv_s = 1.0 / sigma
-    r = np.subtract(z_meas, z_exp)
-    r *= inv_s
-    g = np.multiply(0.5, r)
-    g *= r
-    log_gauss = np.subtract(np.log(w1) - np.log(sigma) - _LOG_SQRT_2PI, g, out=g)
-    log_unif = np.log(w2 / z_max) if w2 > 0.0 else -np.inf
-    if log_unif == -np.inf:
-        log_mix = log_gauss
-    else:  # log(exp(a) + exp(b)) = max(a, b) + log1p(exp(-|a - b|))
-        m = np.maximum(log_gauss, log_unif)
-        e = np.subtract(log_gauss, log_unif, out=r)
-        np.abs(e, out=e)
-        np.negative(e, out=e)
+    c_gauss = np.log(w1) - np.log(sigma) - _LOG_SQRT_2PI
+    log_unif = float(np.log(w2 / z_max)) if w2 > 0.0 else -np.inf
+    e, mx, n_max, n_zero, max_at, max_arg, zero_at, zero_arg = _terms_prepare(
+        z_meas, z_t, z_common, distinct_t, use_shared, inv_s, float(c_gauss), log_unif,
+        z_max - _NDTR_ONE * sigma, _NDTR_ONE * sigma, z_max)
+    if log_unif != -np.inf:  # log(exp(a) + exp(b)) = max(a, b) + log1p(exp(-|a - b|))
         np.exp(e, out=e)
         np.log1p(e, out=e)
-        e += m
-        log_mix = e
-    # eta's Gaussian mass over [0, z_max]: Phi((z_max - z*)/sigma) - Phi(-z*/sigma).
-    z_exp = np.asarray(z_exp, float)
-    if np.any(z_exp > z_max):  # not from the filter (it reports at most z_max)
-        mass = ndtr((z_max - z_exp) * inv_s) - ndtr(-z_exp * inv_s)
-    else:
-        mass = np.ones(z_exp.shape)
-        near_max = z_exp > z_max - _NDTR_ONE * sigma
-        if near_max.any():
-            mass[near_max] = ndtr((z_max - z_exp[near_max]) * inv_s)
-        near_zero = z_exp < _NDTR_ONE * sigma
-        if near_zero.all():
-            mass -= ndtr(-z_exp * inv_s)
-        elif near_zero.any():
-            mass[near_zero] -= ndtr(-z_exp[near_zero] * inv_s)
-    mass *= w1
-    mass += w2
+    mass = _terms_mass(e.shape[0], max_at[:n_max], ndtr(max_arg[:n_max]), zero_at[:n_zero],
+                       ndtr(zero_arg[:n_zero]), w1, w2)
     np.log(mass, out=mass)
-    log_mix -= mass
-    return log_mix
+    return _terms_scatter(e, mx, mass, log_unif != -np.inf, z_t.shape[1], distinct_t,
+                          use_shared)
 
 
-def _sum_over_beams(terms, rows_contiguous: bool) -> np.ndarray:
-    """terms (M, ...) summed over M in the order of the first version's np.sum(axis=-1), so the
-    result is the same to the last bit: numpy adds a contiguous row of M pairwise (a tree for
-    8, in sequence below 8); a row with strides (after a beam mask, or a beam-major input)
-    in sequence."""
-    m = terms.shape[0]
-    if not rows_contiguous:
-        out = terms[0].copy()
-        for k in range(1, m):
-            out += terms[k]
-        return out
-    if m == 8:
-        t = terms
-        return ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]))
-    if m < 8:
-        out = terms[0].copy()
-        for k in range(1, m):
-            out += terms[k]
-        return out
-    return np.ascontiguousarray(np.moveaxis(terms, 0, -1)).sum(axis=-1)
+@numba.njit(**NJIT)
+def _terms_prepare(z_meas, z_t, z_common, distinct_t, use_shared, inv_s, c_gauss, log_unif,
+                   near_max, near_zero, z_max):
+    """Packs the entries to evaluate (per beam j: the distinct particles' entries, then, with
+    use_shared, the common one) and computes their log-Gaussian's mixing arguments:
+    e = -|log_gauss - log_unif| (log_gauss itself when log_unif is -inf), mx = the max, and
+    the packed arguments of Phi."""
+    m, n = z_t.shape
+    cap = m * n + m
+    e = np.empty(cap)
+    mx = np.empty(cap)
+    max_at = np.empty(cap, np.int64)
+    max_arg = np.empty(cap)
+    zero_at = np.empty(cap, np.int64)
+    zero_arg = np.empty(cap)
+    p = 0
+    n_max = 0
+    n_zero = 0
+    for j in range(m):
+        zj = z_meas[j]
+        for i in range(n + 1):
+            if i < n:
+                if use_shared and not distinct_t[j, i]:
+                    continue
+                zx = z_t[j, i]
+            else:
+                if not use_shared:
+                    break
+                zx = z_common[j]
+            r = (zj - zx) * inv_s
+            g = 0.5 * r
+            g = g * r
+            lg = c_gauss - g
+            if log_unif == -np.inf:
+                e[p] = lg
+                mx[p] = 0.0
+            else:
+                mx[p] = lg if (lg >= log_unif or lg != lg) else log_unif
+                e[p] = -abs(lg - log_unif)
+            # Phi((z_max - z*)/sigma) where it is not exactly 1, Phi(-z*/sigma) where it is not
+            # negligible (elsewhere they change nothing, see _NDTR_ONE).
+            if zx > near_max:
+                max_at[n_max] = p
+                max_arg[n_max] = (z_max - zx) * inv_s
+                n_max += 1
+            if zx < near_zero:
+                zero_at[n_zero] = p
+                zero_arg[n_zero] = -zx * inv_s
+                n_zero += 1
+            p += 1
+    return e[:p], mx[:p], n_max, n_zero, max_at, max_arg, zero_at, zero_arg
+
+
+@numba.njit(**NJIT)
+def _terms_mass(p, max_at, phi_max, zero_at, phi_zero, w1, w2):
+    """w1 * (Gaussian mass in [0, z_max]) + w2 for the p packed entries."""
+    mass = np.ones(p)
+    for k in range(max_at.shape[0]):
+        mass[max_at[k]] = phi_max[k]
+    for k in range(zero_at.shape[0]):
+        mass[zero_at[k]] -= phi_zero[k]
+    for k in range(p):
+        mass[k] = mass[k] * w1 + w2
+    return mass
+
+
+@numba.njit(**NJIT)
+def _terms_scatter(e, mx, log_mass, mixed, n, distinct_t, use_shared):
+    """(M, N) terms from the packed entries (log1p part e, max mx, log of the mass)."""
+    m = distinct_t.shape[0] if use_shared else e.shape[0] // n
+    out = np.empty((m, n))
+    p = 0
+    for j in range(m):
+        for i in range(n):
+            if use_shared and not distinct_t[j, i]:
+                continue
+            v = e[p] + mx[p] if mixed else e[p]
+            out[j, i] = v - log_mass[p]
+            p += 1
+        if use_shared:
+            v = e[p] + mx[p] if mixed else e[p]
+            common = v - log_mass[p]
+            p += 1
+            for i in range(n):
+                if not distinct_t[j, i]:
+                    out[j, i] = common
+    return out
+
+
+@numba.njit(**NJIT)
+def _sum_terms(terms, tree8):
+    """terms (M, N) summed over M in the order of the first version's np.sum(axis=-1), so the
+    result is the same to the last bit: numpy adds a contiguous row of 8 pairwise (a tree),
+    of fewer than 8 in sequence; a row with strides (after a beam mask, or a beam-major
+    input) in sequence."""
+    m, n = terms.shape
+    out = np.empty(n)
+    for i in range(n):
+        if tree8:
+            t = terms[:, i]
+            out[i] = ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]))
+        else:
+            acc = terms[0, i]
+            for k in range(1, m):
+                acc += terms[k, i]
+            out[i] = acc
+    return out
 
 
 def validate_readings(z, z_max: float = 255.0):

@@ -15,9 +15,10 @@ from __future__ import annotations
 import dataclasses as dc
 import math
 
+import numba
 import numpy as np
 
-from drake_hand.geometry.raycast import cast, ray_cylinder, ray_upright_cylinders
+from drake_hand.geometry.raycast import NJIT, cast, ray_cylinder, upright_cylinder_hits
 from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, planar_radius
 from drake_hand.hand.models import object_half_height
 from drake_hand.hand.plant import make_hand_plant
@@ -153,51 +154,24 @@ class BeamSensorModel:
         bounding sphere can reach are not cast at all (exact: they would miss).
         """
         o, d, t_hand = view.origins, view.directions, view.hand_hit
-        n = particles.shape[0]
-        z_hand = self._readings_mm(t_hand.copy())
+        n, m = particles.shape[0], o.shape[0]
         if self._use_cone:  # the cone spreads the beam: no culling, every beam is cast
-            cols = np.arange(o.shape[0])
+            cols = np.arange(m)
         else:
-            cols = self._reachable_beams(particles, o, d)
+            cols = _reachable_beams(particles, o, d, self._z_obj, self._bound_radius)
         # Beam-major (8, N) storage, returned as (N, 8) views: sums over beams stay cheap.
-        t = np.empty((o.shape[0], n))
-        t[:] = t_hand[:, None]
-        on_object = np.zeros((o.shape[0], n), bool)
+        t_obj = np.empty((cols.shape[0], n))  # row k: beam cols[k]
         if cols.size:
-            t_obj = self._cast_object(particles, o[cols], d[cols]).T  # (m, N)
-            near = t_obj < t_hand[cols, None]
-            t[cols] = np.where(near, t_obj, t_hand[cols, None])
-            on_object[cols] = near & (t_obj * 1000.0 <= self._no_target_beyond)
-        t, on_object = t.T, on_object.T
-        z = self._readings_mm(t)
+            if self._obj_target.kind == "cylinder" and not self._use_cone:  # upright: fast path
+                upright_cylinder_hits(o, d, cols, particles[:, 0], particles[:, 1], self._z_obj,
+                                      *self._obj_target.dims, t_obj)
+            else:
+                t_obj[:] = self._cast_object(particles, o[cols], d[cols]).T
+        z, on_object, z_hand = _object_readings(t_obj, cols, t_hand, self._no_target_beyond,
+                                                self._z_max, self._min_range)
         if with_object_mask:
-            return z, (z_hand, on_object)
-        return z
-
-    def _readings_mm(self, t) -> np.ndarray:
-        """Distances t [m] (modified) -> device readings [mm]: far or none -> z_max, near ->
-        the minimum range."""
-        z = np.multiply(t, 1000.0, out=t)
-        z[~(z <= self._no_target_beyond)] = self._z_max
-        np.maximum(z, self._min_range, out=z)
-        return z
-
-    def _reachable_beams(self, particles, o, d) -> np.ndarray:
-        """Indices of the beams whose half-line passes within the object's bounding sphere of
-        some particle: the cloud's bounding circle (centre c, radius rho) widens the sphere."""
-        x, y = particles[:, 0], particles[:, 1]
-        lo, hi = (x.min(), y.min()), (x.max(), y.max())  # columns: axis reductions are slow
-        cx, cy, cz = 0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), self._z_obj
-        reach = self._bound_radius + 0.5 * math.hypot(hi[0] - lo[0], hi[1] - lo[1]) + 1e-6
-        keep = []
-        # Eight rays: plain floats are cheaper than array calls here.
-        for j, (oj, dj) in enumerate(zip(o.tolist(), d.tolist())):
-            wx, wy, wz = cx - oj[0], cy - oj[1], cz - oj[2]
-            s = max(wx * dj[0] + wy * dj[1] + wz * dj[2], 0.0)
-            ex, ey, ez = wx - s * dj[0], wy - s * dj[1], wz - s * dj[2]
-            if ex * ex + ey * ey + ez * ez <= reach * reach:
-                keep.append(j)
-        return np.array(keep, int)
+            return z.T, (z_hand, on_object.T)
+        return z.T
 
     def object_poses(self, particles):
         """The object's poses in W at particles (N, D): (R (N, 1, 3, 3), or (1, 1, 3, 3) for a
@@ -220,10 +194,9 @@ class BeamSensorModel:
         return R, p
 
     def _cast_object(self, particles, o, d) -> np.ndarray:
-        """Object hits (N, m) [m] (inf: miss) of beams (o, d) (m, 3) at every particle pose."""
-        if self._obj_target.kind == "cylinder" and not self._use_cone:  # upright: fast path
-            return ray_upright_cylinders(o, d, particles[:, 0], particles[:, 1], self._z_obj,
-                                         *self._obj_target.dims)
+        """Object hits (N, m) [m] (inf: miss) of beams (o, d) (m, 3) at every particle pose
+        (the general caster; an upright cylinder without a cone takes `upright_cylinder_hits`
+        in `expected_readings`)."""
         R, p = self.object_poses(particles)
         if self._use_cone:  # the sensor's conic field of view: nearest hit of the cone's rays
             t, _ = cast_beams(o[None], d[None], [self._obj_target], [R[..., None, :, :]],
@@ -234,34 +207,99 @@ class BeamSensorModel:
 
     def penetrating(self, particles, view: HandView) -> np.ndarray:
         """(N,) bool: the particle's footprint overlaps a pad or finger link (planar check)."""
-        x = np.ascontiguousarray(particles[:, 0])
-        y = np.ascontiguousarray(particles[:, 1])
-        tol = PENETRATION_TOLERANCE
-        bad = np.zeros(x.shape[0], bool)
-        r_pad = self._radius + PAD_RADIUS - tol
-        for c in view.pad_centers:
-            dx = x - c[0]
-            dy = y - c[1]
-            bad |= dx * dx + dy * dy < r_pad * r_pad
-        r_link = self._radius - tol
-        if r_link > 0 and len(self._link_idx):
-            k = self._link_idx
-            R = view.target_rotations[k]
-            pos = view.target_positions[k]
-            # (L, N): the particles' coordinates in each link's box frame, beyond its half size.
-            wx = x[None] - pos[:, 0:1]
-            wy = y[None] - pos[:, 1:2]
-            ex = np.abs(wx * R[:, 0, 0:1] + wy * R[:, 1, 0:1])
-            ey = np.abs(wx * R[:, 0, 1:2] + wy * R[:, 1, 1:2])
-            ex -= self._link_half[:, 0:1]
-            ey -= self._link_half[:, 1:2]
-            np.maximum(ex, 0.0, out=ex)
-            np.maximum(ey, 0.0, out=ey)
-            ex *= ex
-            ey *= ey
-            ex += ey
-            bad |= (ex < r_link * r_link).any(axis=0)
-        return bad
+        k = self._link_idx
+        return _penetrating(particles, view.pad_centers, self._radius + PAD_RADIUS
+                            - PENETRATION_TOLERANCE, self._radius - PENETRATION_TOLERANCE,
+                            view.target_rotations[k], view.target_positions[k],
+                            self._link_half)
+
+
+@numba.njit(**NJIT)
+def _reachable_beams(particles, o, d, z_obj, bound_radius):
+    """Indices of the beams whose half-line passes within the object's bounding sphere (radius
+    `bound_radius` about (x, y, z_obj)) of some particle: the cloud's bounding box's circle
+    (centre c, radius rho) widens the sphere. Exact culling: the others would miss."""
+    lo_x, lo_y = np.inf, np.inf
+    hi_x, hi_y = -np.inf, -np.inf
+    for i in range(particles.shape[0]):
+        lo_x, hi_x = min(lo_x, particles[i, 0]), max(hi_x, particles[i, 0])
+        lo_y, hi_y = min(lo_y, particles[i, 1]), max(hi_y, particles[i, 1])
+    cx, cy, cz = 0.5 * (lo_x + hi_x), 0.5 * (lo_y + hi_y), z_obj
+    reach = bound_radius + 0.5 * math.hypot(hi_x - lo_x, hi_y - lo_y) + 1e-6
+    keep = np.empty(o.shape[0], np.int64)
+    n = 0
+    for j in range(o.shape[0]):
+        wx, wy, wz = cx - o[j, 0], cy - o[j, 1], cz - o[j, 2]
+        s = max(wx * d[j, 0] + wy * d[j, 1] + wz * d[j, 2], 0.0)
+        ex, ey, ez = wx - s * d[j, 0], wy - s * d[j, 1], wz - s * d[j, 2]
+        if ex * ex + ey * ey + ez * ez <= reach * reach:
+            keep[n] = j
+            n += 1
+    return keep[:n]
+
+
+@numba.njit(**NJIT)
+def _object_readings(t_obj, cols, t_hand, no_target_beyond, z_max, min_range):
+    """Readings [mm] (8, N) from the object hits t_obj (len(cols), N) [m] of beams `cols` and
+    the hand hits t_hand (8,) [m] (the nearer wins), as the device reports them (far or none:
+    z_max; near: the minimum range); on_object (8, N): the beam ends on the object within
+    the no-target distance; z_hand (8,): each beam's reading without the object."""
+    m, n = t_hand.shape[0], t_obj.shape[1]
+    z = np.empty((m, n))
+    on = np.zeros((m, n), np.bool_)
+    z_hand = np.empty(m)
+    for j in range(m):
+        z_hand[j] = _reading_mm(t_hand[j], no_target_beyond, z_max, min_range)
+        z[j, :] = z_hand[j]
+    for k in range(cols.shape[0]):
+        j = cols[k]
+        th = t_hand[j]
+        for i in range(n):
+            t = t_obj[k, i]
+            if t < th:
+                z[j, i] = _reading_mm(t, no_target_beyond, z_max, min_range)
+                on[j, i] = t * 1000.0 <= no_target_beyond
+    return z, on, z_hand
+
+
+@numba.njit(**NJIT)
+def _reading_mm(t, no_target_beyond, z_max, min_range):
+    """Distance t [m] -> device reading [mm]: far or none -> z_max, near -> the minimum range."""
+    z = t * 1000.0
+    if not z <= no_target_beyond:
+        z = z_max
+    return z if z >= min_range else min_range
+
+
+@numba.njit(**NJIT)
+def _penetrating(particles, pad_centers, r_pad, r_link, link_R, link_pos, link_half):
+    """`BeamSensorModel.penetrating`'s loop: footprints (radius r + pad radius - tolerance
+    about the pad centres, r - tolerance beyond the link boxes' half sizes)."""
+    n = particles.shape[0]
+    bad = np.zeros(n, np.bool_)
+    rp2 = r_pad * r_pad
+    rl2 = r_link * r_link
+    for i in range(n):
+        x, y = particles[i, 0], particles[i, 1]
+        for c in range(pad_centers.shape[0]):
+            dx = x - pad_centers[c, 0]
+            dy = y - pad_centers[c, 1]
+            if dx * dx + dy * dy < rp2:
+                bad[i] = True
+        if bad[i] or not r_link > 0:
+            continue
+        for k in range(link_pos.shape[0]):
+            wx = x - link_pos[k, 0]
+            wy = y - link_pos[k, 1]
+            ex = abs(wx * link_R[k, 0, 0] + wy * link_R[k, 1, 0]) - link_half[k, 0]
+            ey = abs(wx * link_R[k, 0, 1] + wy * link_R[k, 1, 1]) - link_half[k, 1]
+            ex = max(ex, 0.0)
+            ey = max(ey, 0.0)
+            if ex * ex + ey * ey < rl2:
+                bad[i] = True
+                break
+    return bad
+
 
 def _bounding_radius(target) -> float:
     """Radius [m] of a sphere about the shape's centre that contains it."""

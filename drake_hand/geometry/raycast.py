@@ -1,7 +1,7 @@
 """Vectorized ray / primitive intersection: the project's one ray caster.
 
 Used by the simulated ToF sensor (``sim.tof_range_true``) and by the particle filter's
-expected readings. Pure numpy, no Drake at import time.
+expected readings. numpy (the filter's hot loop numba-compiled), no Drake at import time.
 
 Conventions (Drake's):
   * Rays: origins ``o (...,3)`` and **unit** directions ``d (...,3)``, both in world W, metres.
@@ -17,10 +17,12 @@ Conventions (Drake's):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, Sequence
 
+import numba
 import numpy as np
 
 __all__ = [
@@ -35,6 +37,10 @@ __all__ = [
     "ray_upright_cylinders",
     "shape_to_target",
 ]
+
+# numba compilation of the hot loops: cached on disk, numpy's floating-point error model
+# (x / 0 is inf or NaN, as in numpy), IEEE arithmetic (no fast-math: the same numbers as numpy).
+NJIT = MappingProxyType(dict(cache=True, nogil=True, error_model="numpy"))
 
 # Relative tolerance on the quadratic's discriminant so exactly tangent rays hit.
 _TANGENT_RTOL = 1e-14
@@ -179,47 +185,85 @@ def ray_upright_cylinders(o, d, x, y, z, radius: float, length: float) -> np.nda
     axes are parallel to W's z, centred at (x[i], y[i], z) (x, y (N,), z a scalar).
 
     `ray_cylinder`'s arithmetic with R_WG = I, operation for operation (the same numbers),
-    with what depends on the ray alone computed once per ray. The particle filter's hot path: the result is a
-    transposed view of an (M, N) array, so reductions over the rays are cheap."""
-    o = _arr(o)
-    d = _arr(d)
-    with np.errstate(**_ERR):
-        w2 = o[:, 2] - z  # (M,): the axial offset, the same for every cylinder
-        d0, d1, da = d[:, 0:1], d[:, 1:2], d[:, 2]
-        qa = np.maximum(1.0 - da * da, 1e-300)[:, None]
+    with what depends on the ray alone computed once per ray, in a compiled loop
+    (`upright_cylinder_hits`). The particle filter's hot path: the result is a transposed
+    view of an (M, N) array, so reductions over the rays are cheap."""
+    o = np.ascontiguousarray(o, dtype=float).reshape(-1, 3)
+    d = np.ascontiguousarray(d, dtype=float).reshape(-1, 3)
+    x = np.ascontiguousarray(x, dtype=float).reshape(-1)
+    y = np.ascontiguousarray(y, dtype=float).reshape(-1)
+    t = np.empty((o.shape[0], x.shape[0]))
+    upright_cylinder_hits(o, d, np.arange(o.shape[0]), x, y, float(z), float(radius),
+                          float(length), t)
+    return t.T
+
+
+@numba.njit(**NJIT)
+def _nan_max(a, b):
+    """np.maximum for two floats (NaN if either is NaN)."""
+    if a != a or b != b:
+        return np.nan
+    return a if a >= b else b
+
+
+@numba.njit(**NJIT)
+def _nan_min(a, b):
+    """np.minimum for two floats (NaN if either is NaN)."""
+    if a != a or b != b:
+        return np.nan
+    return a if a <= b else b
+
+
+@numba.njit(**NJIT)
+def upright_cylinder_hits(o, d, rays, x, y, z, radius, length, out):
+    """out[k, i] = first-hit distance [m] (inf: miss) of ray rays[k] (o, d (M, 3)) with the
+    upright cylinder at (x[i], y[i], z): `ray_upright_cylinders`' loop (see there)."""
+    h = 0.5 * length
+    rr = radius * radius
+    slack = 1.0 + _TANGENT_RTOL
+    n = x.shape[0]
+    for k in range(rays.shape[0]):
+        j = rays[k]
+        o0, o1 = o[j, 0], o[j, 1]
+        d0, d1, da = d[j, 0], d[j, 1], d[j, 2]
+        w2 = o[j, 2] - z  # the axial offset, the same for every cylinder
+        qa = 1.0 - da * da
+        if not qa >= 1e-300:  # np.maximum(qa, 1e-300)
+            qa = 1e-300 if qa == qa else qa
         inv = 1.0 / qa
-        h = 0.5 * length
         inv_z = 1.0 / da
         ta = (-h - w2) * inv_z
         tb = (h - w2) * inv_z
-        lo_ax, hi_ax = np.minimum(ta, tb)[:, None], np.maximum(ta, tb)[:, None]
-        w0 = np.subtract(o[:, 0:1], _arr(x)[None])  # (M, N)
-        w1 = np.subtract(o[:, 1:2], _arr(y)[None])
-        tmp = np.empty_like(w0)
-        # Radial part |w_xy + t d_xy|^2 <= r^2: qa t^2 + 2 qb t + qc <= 0.
-        c_wd = (w2 * da)[:, None]  # w2 d2 = wa da
-        c_ww = (w2 * w2)[:, None]  # w2 w2 = wa wa
-        qb = np.multiply(w0, d0)
-        qb += np.multiply(w1, d1, out=tmp)
-        qb += c_wd  # w.d - wa da, added as ray_cylinder adds it: the same rounding
-        qb -= c_wd
-        qc = np.multiply(w0, w0, out=w0)
-        qc += np.multiply(w1, w1, out=tmp)
-        qc += c_ww
-        qc -= c_ww
-        qc -= radius * radius
-        sq = np.multiply(qb, qb, out=w1)
-        sq *= 1.0 + _TANGENT_RTOL
-        sq -= np.multiply(qa, qc, out=tmp)
-        np.sqrt(sq, out=sq)
-        r0 = np.negative(qb, out=tmp)
-        r0 -= sq
-        r0 *= inv
-        r1 = np.subtract(sq, qb, out=qc)
-        r1 *= inv
-        np.maximum(r0, lo_ax, out=r0)
-        np.minimum(r1, hi_ax, out=r1)
-        return _first_hit(r0, r1, inplace=True).T
+        lo_ax, hi_ax = _nan_min(ta, tb), _nan_max(ta, tb)
+        c_wd = w2 * da
+        c_ww = w2 * w2
+        for i in range(n):
+            w0 = o0 - x[i]
+            w1 = o1 - y[i]
+            # Radial part |w_xy + t d_xy|^2 <= r^2: qa t^2 + 2 qb t + qc <= 0, summed as
+            # ray_cylinder sums it (w.d - wa da; the same rounding).
+            qb = w0 * d0
+            qb += w1 * d1
+            qb += c_wd
+            qb -= c_wd
+            qc = w0 * w0
+            qc += w1 * w1
+            qc += c_ww
+            qc -= c_ww
+            qc -= rr
+            sq = qb * qb
+            sq *= slack
+            sq -= qa * qc
+            sq = math.sqrt(sq) if sq >= 0.0 else np.nan
+            r0 = -qb
+            r0 -= sq
+            r0 *= inv
+            r1 = sq - qb
+            r1 *= inv
+            r0 = _nan_max(r0, lo_ax)
+            r1 = _nan_min(r1, hi_ax)
+            t = _nan_max(r0, 0.0)
+            out[k, i] = t if t <= r1 else np.inf
 
 
 def ray_box(o, d, R_WG, p_WG, size_xyz) -> np.ndarray:
