@@ -18,7 +18,8 @@ import math
 import numba
 import numpy as np
 
-from drake_hand.geometry.raycast import NJIT, cast, ray_cylinder, upright_cylinder_hits
+from drake_hand.geometry.raycast import (NJIT, cast, nearest_box_cylinder_hits,
+                                         upright_cylinder_hits)
 from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, planar_radius
 from drake_hand.hand.models import object_half_height
 from drake_hand.hand.plant import make_hand_plant
@@ -85,14 +86,19 @@ class BeamSensorModel:
                 link_half.append(0.5 * np.array(t.dims[:2]))
         self._link_idx = np.array(link_idx, int)
         self._link_half = np.array(link_half).reshape(-1, 2)
-        # Hand-geometry casting batched by kind (one ray_box / ray_cylinder call each).
+        # Hand-geometry casting: boxes and cylinders in one compiled loop, other kinds by `cast`
+        # (the indices by kind are also what experiments/pf_reference.py casts with).
         kinds = np.array([t.kind for t in self._beams.targets])
         groups = np.array([t.group for t in self._beams.targets])
         self._box_idx = np.flatnonzero(kinds == "box")
         self._cyl_idx = np.flatnonzero(kinds == "cylinder")
         self._other_idx = np.flatnonzero((kinds != "box") & (kinds != "cylinder"))
         dims = [t.dims for t in self._beams.targets]
-        self._box_half = 0.5 * np.array([dims[k] for k in self._box_idx]).reshape(-1, 1, 3)
+        self._bc_idx = np.flatnonzero((kinds == "box") | (kinds == "cylinder"))
+        self._all_bc = len(self._bc_idx) == len(kinds)
+        self._bc_is_box = kinds[self._bc_idx] == "box"
+        self._bc_dims = np.array([(list(dims[k]) + [0.0])[:3] for k in self._bc_idx],
+                                 float).reshape(-1, 3)
         cyl = np.array([dims[k] for k in self._cyl_idx]).reshape(-1, 2)
         self._cyl_r, self._cyl_l = cyl[:, 0:1], cyl[:, 1:2]
         # (K, 8) True where target k is the beam's own fingertip (ignored, as in the sensor).
@@ -116,34 +122,20 @@ class BeamSensorModel:
         return HandView(o, d, t_hand, R, pos, pads)
 
     def _cast_hand(self, o, d, R, pos) -> np.ndarray:
-        """Nearest hand/table hit (8,) [m]: `cast`'s result, batched by primitive kind."""
-        t = np.full((len(self._beams.targets), o.shape[0]), np.inf)
-        if len(self._box_idx):
-            t[self._box_idx] = self._cast_hand_boxes(o, d, R[self._box_idx],
-                                                     pos[self._box_idx])
-        if len(self._cyl_idx):
-            c = self._cyl_idx
-            t[c] = ray_cylinder(o[None], d[None], R[c][:, None], pos[c][:, None],
-                                self._cyl_r, self._cyl_l)
-        for k in self._other_idx:
-            t[k] = cast(o, d, [self._beams.targets[k]], [R[k]], [pos[k]])
-        t[self._excluded] = np.inf
-        return t.min(axis=0)
-
-    def _cast_hand_boxes(self, o, d, R, pos) -> np.ndarray:
-        """First hits (K, 8) [m] of the beams with the hand's K boxes (`ray_box`'s slab method,
-        all boxes and axes at once in the boxes' frames)."""
-        o_box = np.einsum("kji,kmj->kmi", R, o[None] - pos[:, None])  # (K, 8, 3) in box frames
-        d_box = np.einsum("kji,mj->kmi", R, d)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv = 1.0 / d_box
-            ta = (-self._box_half - o_box) * inv
-            tb = (self._box_half - o_box) * inv
-            t_in = np.minimum(ta, tb).max(axis=2)
-            t_out = np.maximum(ta, tb).min(axis=2)
-        np.maximum(t_in, 0.0, out=t_in)
-        t_in[~(t_in <= t_out)] = np.inf  # NaN-safe: NaN bounds read as a miss
-        return t_in
+        """Nearest hand/table hit (8,) [m]: `cast`'s result (boxes and cylinders in one
+        compiled loop, the same numbers)."""
+        bc = self._bc_idx
+        if self._all_bc:
+            t = nearest_box_cylinder_hits(o, d, R, pos, self._bc_is_box, self._bc_dims,
+                                          self._excluded)
+        else:
+            t = nearest_box_cylinder_hits(o, d, R[bc], pos[bc], self._bc_is_box, self._bc_dims,
+                                          self._excluded[bc])
+            for k in self._other_idx:
+                tk = cast(o, d, [self._beams.targets[k]], [R[k]], [pos[k]])
+                tk[self._excluded[k]] = np.inf
+                np.minimum(t, tk, out=t)
+        return t
 
     def expected_readings(self, particles, view: HandView, with_object_mask: bool = False):
         """z* (N, 8) [mm] for particles (N, D), as the VL6180X would report them (no noise).

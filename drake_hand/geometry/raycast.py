@@ -266,6 +266,99 @@ def upright_cylinder_hits(o, d, rays, x, y, z, radius, length, out):
             out[k, i] = t if t <= r1 else np.inf
 
 
+@numba.njit(**NJIT)
+def _hit(t_in, t_out):
+    """`_first_hit` for one interval."""
+    t = _nan_max(t_in, 0.0)
+    return t if t <= t_out else np.inf
+
+
+@numba.njit(**NJIT)
+def _box_hit(o, d, R, p, half):
+    """First hit of ray (o, d) (3,) with the box at (R (3, 3), p (3,)) of half sizes half (3,):
+    the slab method in the box frame, `ray_box`'s arithmetic operation for operation."""
+    t_in, t_out = -np.inf, np.inf
+    for i in range(3):
+        ob = R[0, i] * (o[0] - p[0])
+        ob += R[1, i] * (o[1] - p[1])
+        ob += R[2, i] * (o[2] - p[2])
+        db = R[0, i] * d[0]
+        db += R[1, i] * d[1]
+        db += R[2, i] * d[2]
+        inv = 1.0 / db
+        ta = (-half[i] - ob) * inv
+        tb = (half[i] - ob) * inv
+        if i == 0:
+            t_in, t_out = _nan_min(ta, tb), _nan_max(ta, tb)
+        else:
+            t_in, t_out = _nan_max(t_in, _nan_min(ta, tb)), _nan_min(t_out, _nan_max(ta, tb))
+    return _hit(t_in, t_out)
+
+
+@numba.njit(**NJIT)
+def _cylinder_hit(o, d, R, p, radius, length):
+    """First hit of ray (o, d) (3,) with the solid cylinder at (R (3, 3), p (3,)) (axis R's
+    z): `_cylinder_interval` and `_first_hit`, operation for operation."""
+    w0, w1, w2 = o[0] - p[0], o[1] - p[1], o[2] - p[2]
+    a0, a1, a2 = R[0, 2], R[1, 2], R[2, 2]
+    wa = w0 * a0
+    wa += w1 * a1
+    wa += w2 * a2
+    da = d[0] * a0
+    da += d[1] * a1
+    da += d[2] * a2
+    qb = w0 * d[0]
+    qb += w1 * d[1]
+    qb += w2 * d[2]
+    qb -= wa * da
+    qc = w0 * w0
+    qc += w1 * w1
+    qc += w2 * w2
+    qc -= wa * wa
+    qc -= radius * radius
+    qa = 1.0 - da * da
+    qa = _nan_max(qa, 1e-300)
+    sq = qb * qb
+    sq *= 1.0 + _TANGENT_RTOL
+    sq -= qa * qc
+    sq = math.sqrt(sq) if sq >= 0.0 else np.nan
+    inv = 1.0 / qa
+    r0 = -qb
+    r0 -= sq
+    r0 *= inv
+    r1 = sq - qb
+    r1 *= inv
+    h = 0.5 * length
+    inv_z = 1.0 / da
+    ta = (-h - wa) * inv_z
+    tb = (h - wa) * inv_z
+    return _hit(_nan_max(r0, _nan_min(ta, tb)), _nan_min(r1, _nan_max(ta, tb)))
+
+
+@numba.njit(**NJIT)
+def nearest_box_cylinder_hits(o, d, R, p, is_box, dims, excluded):
+    """Nearest hit (M,) [m] (inf: none) of rays (o, d (M, 3)) with K boxes and cylinders at
+    (R (K, 3, 3), p (K, 3)): is_box (K,) bool, dims (K, 3) (box: full sizes; cylinder:
+    radius, length), excluded (K, M) bool: target k ignored by ray m. The same numbers as
+    `ray_box` / `ray_cylinder` per pair."""
+    m, k_n = o.shape[0], R.shape[0]
+    out = np.full(m, np.inf)
+    half = np.empty(3)
+    for j in range(m):
+        for k in range(k_n):
+            if excluded[k, j]:
+                continue
+            if is_box[k]:
+                for i in range(3):
+                    half[i] = 0.5 * dims[k, i]
+                t = _box_hit(o[j], d[j], R[k], p[k], half)
+            else:
+                t = _cylinder_hit(o[j], d[j], R[k], p[k], dims[k, 0], dims[k, 1])
+            if t < out[j]:
+                out[j] = t
+    return out
+
+
 def ray_box(o, d, R_WG, p_WG, size_xyz) -> np.ndarray:
     """First-hit distance [m] with a solid box of full sizes (x, y, z) [m] (slab method)."""
     half = 0.5 * _arr(size_xyz)
