@@ -62,32 +62,33 @@ def beam_log_likelihood(
         raise ValueError(f"z_exp must be (M,) or (N, M), got {z_exp.shape}")
     if shared is not None:
         z_common, distinct = np.asarray(shared[0], float), np.asarray(shared[1], bool)
-    # The summation order of the first version's np.sum(axis=-1), see _sum_terms.
+    # The summation order of the first version's np.sum(axis=-1), see _terms_sum.
     rows = z_exp.ndim == 1 or (valid_mask is None and z_exp.flags.c_contiguous)
-    if valid_mask is not None:
-        valid_mask = np.asarray(valid_mask, dtype=bool)
-        z_meas = z_meas[valid_mask]
-        z_exp = z_exp[..., valid_mask]
-        if shared is not None:
-            z_common, distinct = z_common[valid_mask], distinct[..., valid_mask]
+    m_all = z_meas.shape[0]
+    if valid_mask is None:
+        beams = _ALL_BEAMS[:m_all] if m_all <= len(_ALL_BEAMS) else np.arange(m_all)
+    else:
+        beams = np.flatnonzero(np.asarray(valid_mask, dtype=bool))
     out_shape = z_exp.shape[:-1]
-    if z_meas.size == 0:
+    m = beams.shape[0]
+    if m == 0:
         return np.zeros(out_shape)
     # Beam-major (M, N) views (the filter's arrays are stored that way already, see
     # BeamSensorModel.expected_readings).
-    m = z_meas.shape[0]
-    z_t = z_exp.reshape(-1, m).T
+    z_t = z_exp.reshape(-1, m_all).T
     if shared is None:
         z_common, distinct_t = z_meas, _ALL_DISTINCT
     else:
-        distinct_t = distinct.reshape(-1, m).T
-    terms = _log_terms(z_meas, z_t, z_common, distinct_t, shared is not None,
-                       float(sigma), float(w1), float(w2), float(z_max))
-    if m > 8 and rows:
-        return np.ascontiguousarray(terms.T).sum(axis=-1).reshape(out_shape)
-    return _sum_terms(terms, rows and m == 8).reshape(out_shape)
+        distinct_t = distinct.reshape(-1, m_all).T
+    mode = 2 if (rows and m > 8) else (1 if rows and m == 8 else 0)
+    out = _log_terms(z_meas, z_t, beams, z_common, distinct_t, shared is not None,
+                     float(sigma), float(w1), float(w2), float(z_max), mode)
+    if mode == 2:
+        return np.ascontiguousarray(out.T).sum(axis=-1).reshape(out_shape)
+    return out[0].reshape(out_shape)
 
 
+_ALL_BEAMS = np.arange(64)
 _ALL_DISTINCT = np.ones((1, 1), bool)  # placeholder `distinct` when nothing is shared
 
 # Phi(x) rounds to exactly 1.0 for x >= _NDTR_ONE, and Phi(x) for x <= -_NDTR_ONE is below half
@@ -97,12 +98,15 @@ _NDTR_ONE = 8.5
 assert ndtr(_NDTR_ONE) == 1.0 and ndtr(-_NDTR_ONE) < 0.25 * np.spacing(0.5)
 
 
-def _log_terms(z_meas, z_t, z_common, distinct_t, use_shared, sigma, w1, w2, z_max):
-    """log(eta (w1 N(z; z*, sigma^2) + w2 / z_max)) per beam and particle, (M, N).
+def _log_terms(z_meas, z_t, beams, z_common, distinct_t, use_shared, sigma, w1, w2, z_max,
+               mode):
+    """log(eta (w1 N(z; z*, sigma^2) + w2 / z_max)) of the beams `beams` (rows of z_t (M, N))
+    for every particle, summed over the beams (`_terms_sum`'s mode 0, 1: (1, N)) or not
+    (mode 2: (len(beams), N)).
 
     The formula of the module's first version, operation for operation (the same numbers to
     the last bit). The arithmetic runs in compiled loops (`_terms_prepare`, `_terms_mass`,
-    `_terms_scatter`) over the entries that need it: with `use_shared`, the per-particle
+    `_terms_sum`) over the entries that need it: with `use_shared`, the per-particle
     entries (distinct_t) and one common entry per beam; Phi only where it is not exactly 1
     (or negligible). The transcendental functions (exp, log1p, log, Phi) run as numpy /
     scipy calls on the packed entries, so that their results are numpy's and scipy's
@@ -111,7 +115,7 @@ def _log_terms(z_meas, z_t, z_common, distinct_t, use_shared, sigma, w1, w2, z_m
     c_gauss = np.log(w1) - np.log(sigma) - _LOG_SQRT_2PI
     log_unif = float(np.log(w2 / z_max)) if w2 > 0.0 else -np.inf
     e, mx, n_max, n_zero, max_at, max_arg, zero_at, zero_arg = _terms_prepare(
-        z_meas, z_t, z_common, distinct_t, use_shared, inv_s, float(c_gauss), log_unif,
+        z_meas, z_t, beams, z_common, distinct_t, use_shared, inv_s, float(c_gauss), log_unif,
         z_max - _NDTR_ONE * sigma, _NDTR_ONE * sigma, z_max)
     if log_unif != -np.inf:  # log(exp(a) + exp(b)) = max(a, b) + log1p(exp(-|a - b|))
         np.exp(e, out=e)
@@ -119,18 +123,18 @@ def _log_terms(z_meas, z_t, z_common, distinct_t, use_shared, sigma, w1, w2, z_m
     mass = _terms_mass(e.shape[0], max_at[:n_max], ndtr(max_arg[:n_max]), zero_at[:n_zero],
                        ndtr(zero_arg[:n_zero]), w1, w2)
     np.log(mass, out=mass)
-    return _terms_scatter(e, mx, mass, log_unif != -np.inf, z_t.shape[1], distinct_t,
-                          use_shared)
+    return _terms_sum(e, mx, mass, log_unif != -np.inf, z_t.shape[1], beams, distinct_t,
+                      use_shared, mode)
 
 
 @numba.njit(**NJIT)
-def _terms_prepare(z_meas, z_t, z_common, distinct_t, use_shared, inv_s, c_gauss, log_unif,
-                   near_max, near_zero, z_max):
-    """Packs the entries to evaluate (per beam j: the distinct particles' entries, then, with
-    use_shared, the common one) and computes their log-Gaussian's mixing arguments:
+def _terms_prepare(z_meas, z_t, beams, z_common, distinct_t, use_shared, inv_s, c_gauss,
+                   log_unif, near_max, near_zero, z_max):
+    """Packs the entries to evaluate (per beam j in `beams`: the distinct particles' entries,
+    then, with use_shared, the common one) and computes their log-Gaussian's mixing arguments:
     e = -|log_gauss - log_unif| (log_gauss itself when log_unif is -inf), mx = the max, and
     the packed arguments of Phi."""
-    m, n = z_t.shape
+    m, n = beams.shape[0], z_t.shape[1]
     cap = m * n + m
     e = np.empty(cap)
     mx = np.empty(cap)
@@ -141,7 +145,8 @@ def _terms_prepare(z_meas, z_t, z_common, distinct_t, use_shared, inv_s, c_gauss
     p = 0
     n_max = 0
     n_zero = 0
-    for j in range(m):
+    for jj in range(m):
+        j = beams[jj]
         zj = z_meas[j]
         for i in range(n + 1):
             if i < n:
@@ -190,46 +195,46 @@ def _terms_mass(p, max_at, phi_max, zero_at, phi_zero, w1, w2):
 
 
 @numba.njit(**NJIT)
-def _terms_scatter(e, mx, log_mass, mixed, n, distinct_t, use_shared):
-    """(M, N) terms from the packed entries (log1p part e, max mx, log of the mass)."""
-    m = distinct_t.shape[0] if use_shared else e.shape[0] // n
-    out = np.empty((m, n))
+def _terms_sum(e, mx, log_mass, mixed, n, beams, distinct_t, use_shared, mode):
+    """The terms of the packed entries (log1p part e, max mx, log of the mass), summed over
+    the beams per particle in the order of the first version's np.sum(axis=-1), so the result
+    is the same to the last bit: numpy adds a contiguous row of 8 pairwise (mode 1, a tree),
+    of fewer than 8, or a row with strides (after a beam mask, or a beam-major input), in
+    sequence (mode 0). Mode 2 returns the (len(beams), N) terms unsummed."""
+    m = beams.shape[0]
+    terms = np.empty((m if mode != 0 else 1, n))
+    out = terms[0]
     p = 0
-    for j in range(m):
+    for jj in range(m):
+        j = beams[jj]
+        row = terms[jj] if mode != 0 else out
+        if use_shared:  # the beam's common entry comes after its distinct ones
+            k = p
+            for i in range(n):
+                if distinct_t[j, i]:
+                    k += 1
+            v = e[k] + mx[k] if mixed else e[k]
+            common = v - log_mass[k]
         for i in range(n):
             if use_shared and not distinct_t[j, i]:
-                continue
-            v = e[p] + mx[p] if mixed else e[p]
-            out[j, i] = v - log_mass[p]
-            p += 1
+                t = common
+            else:
+                v = e[p] + mx[p] if mixed else e[p]
+                t = v - log_mass[p]
+                p += 1
+            if mode != 0 or jj == 0:
+                row[i] = t
+            else:
+                row[i] += t
         if use_shared:
-            v = e[p] + mx[p] if mixed else e[p]
-            common = v - log_mass[p]
             p += 1
-            for i in range(n):
-                if not distinct_t[j, i]:
-                    out[j, i] = common
-    return out
-
-
-@numba.njit(**NJIT)
-def _sum_terms(terms, tree8):
-    """terms (M, N) summed over M in the order of the first version's np.sum(axis=-1), so the
-    result is the same to the last bit: numpy adds a contiguous row of 8 pairwise (a tree),
-    of fewer than 8 in sequence; a row with strides (after a beam mask, or a beam-major
-    input) in sequence."""
-    m, n = terms.shape
-    out = np.empty(n)
-    for i in range(n):
-        if tree8:
-            t = terms[:, i]
-            out[i] = ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]))
-        else:
-            acc = terms[0, i]
-            for k in range(1, m):
-                acc += terms[k, i]
-            out[i] = acc
-    return out
+    if mode == 1:
+        for i in range(n):
+            t0, t1, t2, t3 = terms[0, i], terms[1, i], terms[2, i], terms[3, i]
+            t4, t5, t6, t7 = terms[4, i], terms[5, i], terms[6, i], terms[7, i]
+            out[i] = ((t0 + t1) + (t2 + t3)) + ((t4 + t5) + (t6 + t7))
+        return terms[:1]
+    return terms
 
 
 def validate_readings(z, z_max: float = 255.0):

@@ -77,6 +77,7 @@ class BeamSensorModel:
         kin = FingertipKinematics.make(scenario)
         self._tip_bodies = [plant.GetBodyByName(f"{s}_tip", h.hand) for s in ("left", "right")]
         self._pad_in_tip = kin.pad_center_in_tip
+        self._tip_indices = [int(b.index()) for b in self._tip_bodies]
         link_idx, link_half = [], []
         for k, t in enumerate(self._beams.targets):
             body = plant.get_body(self._beams.target_bodies[k])
@@ -110,10 +111,10 @@ class BeamSensorModel:
         q = p.GetPositions(ctx)
         q[self._h.joint_q_index] = q6
         p.SetPositions(ctx, q)
-        o, d = self._beams.rays_from_plant(p, ctx)
-        R, pos = self._beams.target_poses_from_plant(p, ctx)
-        pads = np.array([(p.EvalBodyPoseInWorld(ctx, body) @ c_tip)[:2]
-                         for body, c_tip in zip(self._tip_bodies, self._pad_in_tip)])
+        X_WB = self._beams.body_poses_from_plant(p, ctx, self._tip_indices)
+        o, d, R, pos = self._beams.poses_from_plant(p, ctx, X_WB)
+        pads = np.array([(X_WB[b] @ c_tip)[:2]
+                         for b, c_tip in zip(self._tip_indices, self._pad_in_tip)])
         if self._use_cone:
             t_hand, _ = cast_beams(o, d, self._beams.targets, R, pos, self._beams.sensor_groups,
                                    self._cone, self._cone_rays)

@@ -14,6 +14,7 @@ import dataclasses as dc
 
 import numpy as np
 from pydrake.geometry import Role
+from pydrake.multibody.tree import BodyIndex
 
 from drake_hand.geometry.raycast import (
     BeamTarget,
@@ -78,14 +79,32 @@ class BeamGeometry:
 
     def rays_from_plant(self, plant, plant_context):
         """Beam origins (8,3) and unit directions (8,3) in W, from the plant's kinematics."""
-        X = [plant.EvalBodyPoseInWorld(plant_context, plant.get_body(b)) @ X_BS
-             for b, X_BS in zip(self.sensor_bodies, self.X_BS)]
-        return _rays(X)
+        return self.poses_from_plant(plant, plant_context)[:2]
 
     def target_poses_from_plant(self, plant, plant_context):
         """(R (K,3,3), p (K,3)) of the targets in W, from the plant's kinematics."""
-        return _stack([plant.EvalBodyPoseInWorld(plant_context, plant.get_body(b)) @ X_BG
-                       for b, X_BG in zip(self.target_bodies, self.X_BG)])
+        return self.poses_from_plant(plant, plant_context)[2:]
+
+    def body_poses_from_plant(self, plant, plant_context, extra=()) -> dict:
+        """{body index: X_WB} for the sensor and target bodies and the BodyIndex list
+        `extra`, each read once from the plant's kinematics."""
+        keys = dict.fromkeys(int(b) for b in [*self.sensor_bodies, *self.target_bodies, *extra])
+        return {k: plant.EvalBodyPoseInWorld(plant_context, plant.get_body(BodyIndex(k)))
+                for k in keys}
+
+    def poses_from_plant(self, plant, plant_context, X_WB: dict | None = None):
+        """(origins (8,3), directions (8,3), R (K,3,3), p (K,3)) in W from the plant's
+        kinematics (or from `body_poses_from_plant`'s X_WB): each body's pose read once, the
+        compositions Drake's (X_WB @ X_BS, X_WB @ X_BG)."""
+        if X_WB is None:
+            X_WB = self.body_poses_from_plant(plant, plant_context)
+        m = len(self.sensor_bodies)
+        M = np.array([(X_WB[int(b)] @ X).GetAsMatrix34()
+                      for b, X in zip([*self.sensor_bodies, *self.target_bodies],
+                                      [*self.X_BS, *self.X_BG])]).reshape(-1, 3, 4)
+        o = np.ascontiguousarray(M[:m, :, 3])
+        d = np.ascontiguousarray(M[:m, :, 2])
+        return o, d, np.ascontiguousarray(M[m:, :, :3]), np.ascontiguousarray(M[m:, :, 3])
 
 
 def _rays(X_WS):
