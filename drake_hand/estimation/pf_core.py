@@ -281,16 +281,40 @@ def systematic_resample(weights, rng: np.random.Generator) -> np.ndarray:
     round-off: the cumsum's last entry is forced to 1 and indices are clipped to N - 1.
     """
     w = np.asarray(weights, dtype=float)
-    n = w.shape[0]
-    total = w.sum()
-    if not (np.isfinite(total) and total > 0.0) or (w < 0.0).any():
+    if w.ndim != 1 or w.shape[0] == 0 or not _weights_ok(w):
         raise ValueError("systematic_resample: weights must be finite, >= 0, with positive sum")
+    return _systematic_indices(w, rng.random())
+
+
+@numba.njit(**NJIT)
+def _weights_ok(w):
+    total = 0.0
+    for v in w:
+        if not v >= 0.0:  # negative or NaN
+            return False
+        total += v
+    return np.isfinite(total) and total > 0.0
+
+
+@numba.njit(**NJIT)
+def _systematic_indices(w, u):
+    """`systematic_resample`'s lookup with the offset u in [0, 1): the cumulative weights as
+    np.cumsum adds them, positions (u + k) / n, and the first index whose cumulative weight
+    exceeds each position (np.searchsorted(side="right"), as one merge: positions ascend)."""
+    n = w.shape[0]
     c = np.cumsum(w)
-    c /= c[-1]
-    c[-1] = 1.0
-    positions = (rng.random() + np.arange(n)) / n
-    idx = np.searchsorted(c, positions, side="right")
-    return np.minimum(idx, n - 1, out=idx)
+    last = c[n - 1]
+    for i in range(n):
+        c[i] /= last
+    c[n - 1] = 1.0
+    idx = np.empty(n, np.int64)
+    i = 0
+    for k in range(n):
+        pos = (u + k) / n
+        while i < n and c[i] <= pos:
+            i += 1
+        idx[k] = min(i, n - 1)
+    return idx
 
 
 def weighted_mean_cov(particles, w, angle_column="auto"):
