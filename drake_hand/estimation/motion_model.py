@@ -67,37 +67,63 @@ class ObjectMotionModel:
         self.nq = plant.num_positions()
         self.nv = plant.num_velocities()
 
-    def _start(self, q6, xytheta) -> None:
+    def _start_state(self, q6, xytheta) -> np.ndarray:
+        """The discrete state (positions, velocities) of a rollout's start: fingers at q6, the
+        object at xytheta (upright, on the table), everything at rest."""
         p, pc, h = self.plant, self.pc, self.handles
-        self.context.SetTime(0.0)
         p.SetPositions(pc, np.zeros(self.nq))
         p.SetVelocities(pc, np.zeros(self.nv))
         for j, v in zip(h.joints, q6):
             j.set_angle(pc, float(v))
         x, y, th = (list(xytheta) + [0.0])[:3]
         p.SetFreeBodyPose(pc, h.object_body, object_pose(self.scenario, (x, y), th))
+        return pc.get_discrete_state_vector().CopyToVector()
 
-    def _object_xytheta(self) -> np.ndarray:
-        q = self.plant.GetPositions(self.pc)[self._obj_q: self._obj_q + 7]
+    def _object_xytheta(self, x) -> np.ndarray:
+        """The object's (x, y, yaw) in the discrete state x."""
+        q = x[self._obj_q: self._obj_q + 7]
         return np.array([q[4], q[5], yaw_from_quaternion(*q[:4])])
 
-    def _rollout(self, q_prev, q_now, xytheta, duration) -> np.ndarray:
+    def _rollouts(self, q_prev, q_now, xytheta, duration, null: bool) -> list:
+        """Object motions (3,) of the action q_prev -> q_now and, with `null`, of the null
+        action (q_prev held), from the same start state. Each step is the plant's discrete
+        update at a desired finger state (the action's positions interpolated linearly, its
+        velocity the mean). The first steps of both are taken before either moves on, so the
+        context's position-dependent results (kinematics, geometry) are computed once."""
         p, pc = self.plant, self.pc
-        self._start(q_prev, xytheta)
-        start = self._object_xytheta()
         n = max(1, int(round(duration / self.time_step)))
         v = (q_now - q_prev) / (n * self.time_step)
+        slots, vel = self._finger_slots, self._nact + self._finger_slots
         u = self._u
-        u[:] = 0.0
-        for k in range(1, n + 1):
-            u[self._finger_slots] = q_prev + (q_now - q_prev) * (k / n)
-            u[self._nact + self._finger_slots] = v
-            self._desired.FixValue(pc, u)
-            nxt = p.EvalUniquePeriodicDiscreteUpdate(pc)
-            pc.SetDiscreteState(nxt.value())
-        d = self._object_xytheta() - start
-        d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
-        return d
+
+        def desired(k: int) -> np.ndarray:  # step k = 1..n of the action; k = 0: the null action
+            u[:] = 0.0
+            if k:
+                u[slots] = q_prev + (q_now - q_prev) * (k / n)
+                u[vel] = v
+            else:
+                u[slots] = q_prev
+            return u
+
+        x0 = self._start_state(q_prev, xytheta)
+        self.context.SetTime(0.0)
+        fixed = self._desired.FixValue(pc, u)
+
+        def step(u) -> np.ndarray:  # the next discrete state from the context's, at input u
+            fixed.GetMutableData().get_mutable_value().SetFromVector(u)  # invalidates caches
+            return p.EvalUniquePeriodicDiscreteUpdate(pc).value().copy()  # (a cache view)
+
+        plans = [list(range(1, n + 1))] + ([[0] * n] if null else [])
+        firsts = [step(desired(plan[0])) for plan in plans]
+        out = []
+        for plan, x in zip(plans, firsts):
+            for k in plan[1:]:
+                pc.SetDiscreteState(x)
+                x = step(desired(k))
+            d = self._object_xytheta(x) - self._object_xytheta(x0)
+            d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
+            out.append(d)
+        return out
 
     def displacement(self, q_prev, q_now, xytheta, duration: float) -> np.ndarray:
         """Expected object motion (dx, dy [m], dtheta [rad]) for joints q_prev -> q_now."""
@@ -107,9 +133,8 @@ class ObjectMotionModel:
             return np.zeros(3)
         if np.max(np.abs(q_now - q_prev)) <= self.still_threshold:
             return np.zeros(3)
-        d = self._rollout(q_prev, q_now, xytheta, duration)
-        if self.subtract_null_drift:
-            d = d - self._rollout(q_prev, q_prev, xytheta, duration)
+        d = self._rollouts(q_prev, q_now, xytheta, duration, self.subtract_null_drift)
+        d = d[0] - d[1] if self.subtract_null_drift else d[0]
         if not np.all(np.isfinite(d)):
             return np.zeros(3)
         return d
