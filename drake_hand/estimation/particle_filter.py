@@ -48,6 +48,7 @@ from drake_hand.estimation.motion_model import ObjectMotionModel
 from drake_hand.estimation.pf_core import (
     beam_log_likelihood,
     effective_sample_size,
+    reject_and_max,
     systematic_resample,
     tactile_truncate,
     validate_readings,
@@ -176,6 +177,10 @@ class ParticleFilterEstimator(LeafSystem):
         return PFState(particles=particles, log_w=log_w, mean=mean, cov=cov, reinits=reinits,
                        ess=float(self.N), **kw)
 
+    @staticmethod
+    def _no_penetration(n: int) -> np.ndarray:
+        return np.zeros(n, bool)
+
     def _moments(self, particles, w):
         mean, cov = weighted_mean_cov(particles, w)
         m3 = np.array([mean[0], mean[1], mean[2] if self.D == 3 else self._initial_pose[2]])
@@ -209,17 +214,14 @@ class ParticleFilterEstimator(LeafSystem):
         new_log_w = log_w + beam_log_likelihood(z, z_exp, cfg.sigma_mm, cfg.w1, cfg.w2,
                                                 cfg.z_max_mm, valid_mask=valid,
                                                 shared=(z_hand, on_object))
-        n_pen = 0
-        if cfg.reject_penetrating:
-            pen = self._sensor.penetrating(particles, view)
-            n_pen = int(np.count_nonzero(pen))
-            # When every hypothesis overlaps a finger, the particles lag the fingers (the motion
-            # model under-predicted a push): keep the sensor weights for this step instead of
-            # discarding the whole set, which would re-initialise around the same wrong mean.
-            if n_pen < len(pen):
-                new_log_w[pen] = -np.inf
+        # Penetrating particles get zero weight. When every hypothesis overlaps a finger, the
+        # particles lag the fingers (the motion model under-predicted a push): the sensor
+        # weights are kept for this step instead of discarding the whole set, which would
+        # re-initialise around the same wrong mean.
+        pen = (self._sensor.penetrating(particles, view) if cfg.reject_penetrating
+               else self._no_penetration(len(new_log_w)))
+        n_pen, m = reject_and_max(new_log_w, pen)
         counters = dict(rejected=s.rejected + n_rej, penetrating=n_pen, q_prev=q6.copy())
-        m = np.max(new_log_w)
         if not np.isfinite(m):
             log.warning("estimator: all particle weights vanished at step %d (%d penetrating); "
                         "re-initialising around the last estimate %s", s.step, n_pen,

@@ -17,6 +17,7 @@ __all__ = [
     "beam_log_likelihood",
     "effective_sample_size",
     "normalize_log_weights",
+    "reject_and_max",
     "systematic_resample",
     "tactile_truncate",
     "validate_readings",
@@ -245,10 +246,43 @@ def validate_readings(z, z_max: float = 255.0):
     bool mask of the same shape.
     """
     z = np.array(z, dtype=float)
-    with np.errstate(invalid="ignore"):
-        valid = np.isfinite(z) & (z >= 0.0) & (z <= z_max)
-    z[~valid] = z_max
-    return z, valid, int(np.count_nonzero(~valid))
+    valid = np.empty(z.shape, bool)
+    n_rejected = _validate(z.reshape(-1), valid.reshape(-1), float(z_max))
+    return z, valid, n_rejected
+
+
+@numba.njit(**NJIT)
+def _validate(z, valid, z_max):
+    n = 0
+    for i in range(z.shape[0]):
+        ok = z[i] >= 0.0 and z[i] <= z_max  # False for NaN; inf > z_max
+        valid[i] = ok
+        if not ok:
+            z[i] = z_max
+            n += 1
+    return n
+
+
+@numba.njit(**NJIT)
+def reject_and_max(log_w, reject):
+    """Sets log_w[reject] = -inf unless that would reject every entry; returns (the number of
+    rejected entries, max(log_w) afterwards (NaN if any entry is NaN, as np.max))."""
+    n = log_w.shape[0]
+    n_rej = 0
+    for i in range(n):
+        if reject[i]:
+            n_rej += 1
+    apply = n_rej < n
+    mx = -np.inf
+    for i in range(n):
+        if apply and reject[i]:
+            log_w[i] = -np.inf
+        v = log_w[i]
+        if v != v:
+            mx = np.nan
+        elif v > mx and mx == mx:
+            mx = v
+    return n_rej, mx
 
 
 def normalize_log_weights(log_w) -> np.ndarray:
