@@ -131,8 +131,8 @@ def _log_terms(z_meas, z_t, beams, z_common, distinct_t, use_shared, sigma, w1, 
 @numba.njit(**NJIT)
 def _terms_prepare(z_meas, z_t, beams, z_common, distinct_t, use_shared, inv_s, c_gauss,
                    log_unif, near_max, near_zero, z_max):
-    """Packs the entries to evaluate (per beam j in `beams`: the distinct particles' entries,
-    then, with use_shared, the common one) and computes their log-Gaussian's mixing arguments:
+    """Packs the entries to evaluate (per beam j in `beams`: with use_shared, the common one,
+    then the distinct particles' entries) and computes their log-Gaussian's mixing arguments:
     e = -|log_gauss - log_unif| (log_gauss itself when log_unif is -inf), mx = the max, and
     the packed arguments of Phi."""
     m, n = beams.shape[0], z_t.shape[1]
@@ -149,15 +149,15 @@ def _terms_prepare(z_meas, z_t, beams, z_common, distinct_t, use_shared, inv_s, 
     for jj in range(m):
         j = beams[jj]
         zj = z_meas[j]
-        for i in range(n + 1):
-            if i < n:
+        for i in range(-1, n):
+            if i < 0:
+                if not use_shared:
+                    continue
+                zx = z_common[j]
+            else:
                 if use_shared and not distinct_t[j, i]:
                     continue
                 zx = z_t[j, i]
-            else:
-                if not use_shared:
-                    break
-                zx = z_common[j]
             r = (zj - zx) * inv_s
             g = 0.5 * r
             g = g * r
@@ -209,13 +209,10 @@ def _terms_sum(e, mx, log_mass, mixed, n, beams, distinct_t, use_shared, mode):
     for jj in range(m):
         j = beams[jj]
         row = terms[jj] if mode != 0 else out
-        if use_shared:  # the beam's common entry comes after its distinct ones
-            k = p
-            for i in range(n):
-                if distinct_t[j, i]:
-                    k += 1
-            v = e[k] + mx[k] if mixed else e[k]
-            common = v - log_mass[k]
+        if use_shared:  # the beam's common entry comes first
+            v = e[p] + mx[p] if mixed else e[p]
+            common = v - log_mass[p]
+            p += 1
         for i in range(n):
             if use_shared and not distinct_t[j, i]:
                 t = common
@@ -227,8 +224,6 @@ def _terms_sum(e, mx, log_mass, mixed, n, beams, distinct_t, use_shared, mode):
                 row[i] = t
             else:
                 row[i] += t
-        if use_shared:
-            p += 1
     if mode == 1:
         for i in range(n):
             t0, t1, t2, t3 = terms[0, i], terms[1, i], terms[2, i], terms[3, i]
