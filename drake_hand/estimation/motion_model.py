@@ -92,34 +92,28 @@ class ObjectMotionModel:
         context's position-dependent results (kinematics, geometry) are computed once."""
         p, pc = self.plant, self.pc
         n = max(1, int(round(duration / self.time_step)))
-        v = (q_now - q_prev) / (n * self.time_step)
-        slots, vel = self._finger_slots, self._nact + self._finger_slots
-        u = self._u
-
-        def desired(k: int) -> np.ndarray:  # step k = 1..n of the action; k = 0: the null action
-            u[:] = 0.0
-            if k:
-                u[slots] = q_prev + (q_now - q_prev) * (k / n)
-                u[vel] = v
-            else:
-                u[slots] = q_prev
-            return u
+        # Desired states: row k = 1..n the action's step k, row 0 the null action's.
+        u = np.zeros((n + 1, 2 * self._nact))
+        frac = np.array([k / n for k in range(1, n + 1)])
+        u[1:, self._finger_slots] = q_prev + (q_now - q_prev) * frac[:, None]
+        u[1:, self._nact + self._finger_slots] = (q_now - q_prev) / (n * self.time_step)
+        u[0, self._finger_slots] = q_prev
 
         x0 = self._start_state(q_prev, xytheta)
         self.context.SetTime(0.0)
-        fixed = self._desired.FixValue(pc, u)
+        fixed = self._desired.FixValue(pc, u[0])
 
         def step(u) -> np.ndarray:  # the next discrete state from the context's, at input u
             fixed.GetMutableData().get_mutable_value().SetFromVector(u)  # invalidates caches
             return p.EvalUniquePeriodicDiscreteUpdate(pc).value().copy()  # (a cache view)
 
         plans = [list(range(1, n + 1))] + ([[0] * n] if null else [])
-        firsts = [step(desired(plan[0])) for plan in plans]
+        firsts = [step(u[plan[0]]) for plan in plans]
         out = []
         for plan, x in zip(plans, firsts):
             for k in plan[1:]:
                 pc.SetDiscreteState(x)
-                x = step(desired(k))
+                x = step(u[k])
             d = self._object_xytheta(x) - self._object_xytheta(x0)
             d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
             out.append(d)
