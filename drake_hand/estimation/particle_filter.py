@@ -48,6 +48,7 @@ from drake_hand.estimation.motion_model import ObjectMotionModel
 from drake_hand.estimation.pf_core import (
     beam_log_likelihood,
     effective_sample_size,
+    gather_jittered,
     reject_and_max,
     systematic_resample,
     tactile_truncate,
@@ -124,6 +125,8 @@ class ParticleFilterEstimator(LeafSystem):
         self._motion_std = np.asarray(cfg.motion_noise_std, float)[: self.D]
         self._rough_std = (np.zeros(3) if roughening_std is None
                            else np.broadcast_to(np.asarray(roughening_std, float), (3,)))[: self.D]
+        self._rough_std = np.ascontiguousarray(self._rough_std)
+        self._roughen = bool(np.any(self._rough_std > 0))
         # Beam model: infinitesimal beams (the paper's) unless a cone is asked for, here or in
         # the scenario (`estimator.cone_half_angle_deg` / `cone_rays`).
         self._sensor = BeamSensorModel(
@@ -241,9 +244,11 @@ class ParticleFilterEstimator(LeafSystem):
         resamples = s.resamples
         if ess < cfg.resample_ess_fraction * self.N:
             idx = systematic_resample(w, rng)
-            particles = particles[idx]
-            if np.any(self._rough_std > 0):
-                particles = particles + rng.normal(size=particles.shape) * self._rough_std
+            if self._roughen:
+                particles = gather_jittered(particles, idx, rng.normal(size=particles.shape),
+                                            self._rough_std)
+            else:
+                particles = particles[idx]
             new_log_w = np.full(self.N, -np.log(self.N))
             resamples += 1
         else:

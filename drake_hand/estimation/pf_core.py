@@ -16,6 +16,7 @@ from drake_hand.sensing.vl6180x import tactile_truncate  # noqa: F401  (one impl
 __all__ = [
     "beam_log_likelihood",
     "effective_sample_size",
+    "gather_jittered",
     "normalize_log_weights",
     "reject_and_max",
     "systematic_resample",
@@ -256,6 +257,18 @@ def _validate(z, valid, z_max):
             z[i] = z_max
             n += 1
     return n
+
+
+@numba.njit(**NJIT)
+def gather_jittered(particles, idx, noise, std):
+    """particles[idx] + noise * std (particles (N, D), idx (N,), noise (N, D), std (D,)), as
+    numpy computes it (the product rounded, then the sum), in one pass."""
+    n, dim = idx.shape[0], particles.shape[1]
+    out = np.empty((n, dim))
+    for i in range(n):
+        for k in range(dim):
+            out[i, k] = particles[idx[i], k] + noise[i, k] * std[k]
+    return out
 
 
 @numba.njit(**NJIT)

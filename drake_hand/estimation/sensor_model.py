@@ -104,6 +104,13 @@ class BeamSensorModel:
         self._cyl_r, self._cyl_l = cyl[:, 0:1], cyl[:, 1:2]
         # (K, 8) True where target k is the beam's own fingertip (ignored, as in the sensor).
         self._excluded = groups[:, None] == self._beams.sensor_groups[None, :]
+        # The targets on bodies that the finger joints do not move (palm, table, spools: only
+        # the finger joints are ever set in this context) are posed once.
+        moved = {int(b) for b in plant.GetBodiesKinematicallyAffectedBy(
+            [j.index() for j in h.joints])}
+        self._moving = [k for k, b in enumerate(self._beams.target_bodies) if int(b) in moved]
+        _, _, self._static_R, self._static_pos = self._beams.poses_from_plant(
+            plant, self._fk_context)
 
     def hand_view(self, q6) -> HandView:
         """The hand at joints q6 (6, rad): beams, hand hits, geometry poses, pad centres."""
@@ -112,7 +119,9 @@ class BeamSensorModel:
         q[self._h.joint_q_index] = q6
         p.SetPositions(ctx, q)
         X_WB = self._beams.body_poses_from_plant(p, ctx, self._tip_indices)
-        o, d, R, pos = self._beams.poses_from_plant(p, ctx, X_WB)
+        o, d, R_moving, pos_moving = self._beams.poses_from_plant(p, ctx, X_WB, self._moving)
+        R, pos = self._static_R.copy(), self._static_pos.copy()
+        R[self._moving], pos[self._moving] = R_moving, pos_moving
         pads = np.array([(X_WB[b] @ c_tip)[:2]
                          for b, c_tip in zip(self._tip_indices, self._pad_in_tip)])
         if self._use_cone:

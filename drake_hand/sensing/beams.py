@@ -92,16 +92,19 @@ class BeamGeometry:
         return {k: plant.EvalBodyPoseInWorld(plant_context, plant.get_body(BodyIndex(k)))
                 for k in keys}
 
-    def poses_from_plant(self, plant, plant_context, X_WB: dict | None = None):
+    def poses_from_plant(self, plant, plant_context, X_WB: dict | None = None, targets=None):
         """(origins (8,3), directions (8,3), R (K,3,3), p (K,3)) in W from the plant's
         kinematics (or from `body_poses_from_plant`'s X_WB): each body's pose read once, the
-        compositions Drake's (X_WB @ X_BS, X_WB @ X_BG)."""
+        compositions Drake's (X_WB @ X_BS, X_WB @ X_BG). `targets` (indices) limits R and p
+        to those targets."""
         if X_WB is None:
             X_WB = self.body_poses_from_plant(plant, plant_context)
         m = len(self.sensor_bodies)
+        ks = range(len(self.target_bodies)) if targets is None else targets
         M = np.array([(X_WB[int(b)] @ X).GetAsMatrix34()
-                      for b, X in zip([*self.sensor_bodies, *self.target_bodies],
-                                      [*self.X_BS, *self.X_BG])]).reshape(-1, 3, 4)
+                      for b, X in zip([*self.sensor_bodies, *(self.target_bodies[k] for k in ks)],
+                                      [*self.X_BS, *(self.X_BG[k] for k in ks)])]
+                     ).reshape(-1, 3, 4)
         o = np.ascontiguousarray(M[:m, :, 3])
         d = np.ascontiguousarray(M[:m, :, 2])
         return o, d, np.ascontiguousarray(M[m:, :, :3]), np.ascontiguousarray(M[m:, :, 3])
