@@ -65,19 +65,23 @@ class ObjectMotionModel:
         self._desired.FixValue(self.pc, self._u)
         self._obj_q = h.object_body.floating_positions_start()
         self.nq = plant.num_positions()
+        # Index sets as slices where they are contiguous (cheaper to assign).
+        self._joint_q = _as_slice([j.position_start() for j in h.joints])
+        self._pos_cols = _as_slice(self._finger_slots)
+        self._vel_cols = _as_slice(self._nact + self._finger_slots)
         self.nv = plant.num_velocities()
 
     def _start_state(self, q6, xytheta) -> np.ndarray:
         """The discrete state (positions, velocities) of a rollout's start: fingers at q6, the
-        object at xytheta (upright, on the table), everything at rest."""
-        p, pc, h = self.plant, self.pc, self.handles
-        p.SetPositions(pc, np.zeros(self.nq))
-        p.SetVelocities(pc, np.zeros(self.nv))
-        for j, v in zip(h.joints, q6):
-            j.set_angle(pc, float(v))
+        object at xytheta (upright, on the table), everything else zero and at rest; written
+        as Joint.set_angle and SetFreeBodyPose write it (quaternion w x y z, then position)."""
         x, y, th = (list(xytheta) + [0.0])[:3]
-        p.SetFreeBodyPose(pc, h.object_body, object_pose(self.scenario, (x, y), th))
-        return pc.get_discrete_state_vector().CopyToVector()
+        X_WO = object_pose(self.scenario, (x, y), th)
+        x0 = np.zeros(self.nq + self.nv)
+        x0[self._joint_q] = q6
+        x0[self._obj_q: self._obj_q + 4] = X_WO.rotation().ToQuaternion().wxyz()
+        x0[self._obj_q + 4: self._obj_q + 7] = X_WO.translation()
+        return x0
 
     def _object_xytheta(self, x) -> np.ndarray:
         """The object's (x, y, yaw) in the discrete state x."""
@@ -95,12 +99,14 @@ class ObjectMotionModel:
         # Desired states: row k = 1..n the action's step k, row 0 the null action's.
         u = np.zeros((n + 1, 2 * self._nact))
         frac = np.array([k / n for k in range(1, n + 1)])
-        u[1:, self._finger_slots] = q_prev + (q_now - q_prev) * frac[:, None]
-        u[1:, self._nact + self._finger_slots] = (q_now - q_prev) / (n * self.time_step)
-        u[0, self._finger_slots] = q_prev
+        u[1:, self._pos_cols] = q_prev + (q_now - q_prev) * frac[:, None]
+        u[1:, self._vel_cols] = (q_now - q_prev) / (n * self.time_step)
+        u[0, self._pos_cols] = q_prev
 
         x0 = self._start_state(q_prev, xytheta)
+        start = self._object_xytheta(x0)
         self.context.SetTime(0.0)
+        pc.SetDiscreteState(x0)
         fixed = self._desired.FixValue(pc, u[0])
 
         def step(u) -> np.ndarray:  # the next discrete state from the context's, at input u
@@ -114,7 +120,7 @@ class ObjectMotionModel:
             for k in plan[1:]:
                 pc.SetDiscreteState(x)
                 x = step(u[k])
-            d = self._object_xytheta(x) - self._object_xytheta(x0)
+            d = self._object_xytheta(x) - start
             d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
             out.append(d)
         return out
@@ -132,3 +138,11 @@ class ObjectMotionModel:
         if not np.all(np.isfinite(d)):
             return np.zeros(3)
         return d
+
+
+def _as_slice(idx):
+    """idx (ints) as an equivalent slice when it is a contiguous ascending range."""
+    idx = np.asarray(idx, int)
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
