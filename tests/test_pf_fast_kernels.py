@@ -1,18 +1,24 @@
 """The filter's fast kernels (issue 14) against the dense ones they replaced
 (drake_hand/experiments/pf_reference.py): the same numbers up to round-off, on random inputs and
-on the filter's own states (a hold at the preset grasp, proximity and tactile, box objects)."""
+on the filter's own states (a hold at the preset grasp, proximity and tactile, box objects);
+the compiled resampling and rejection loops and the motion model's shared-start rollouts against
+the numpy / sequential code they replaced, to the bit."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from drake_hand.estimation.pf_core import beam_log_likelihood
+from drake_hand.estimation.motion_model import ObjectMotionModel
+from drake_hand.estimation.pf_core import (beam_log_likelihood, gather_jittered, reject_and_max,
+                                           systematic_resample)
 from drake_hand.estimation.particle_filter import ParticleFilterEstimator
 from drake_hand.experiments import pf_reference as ref
 from drake_hand.experiments.bench import GraspData
 from drake_hand.geometry.raycast import ray_cylinder, ray_upright_cylinders
 from drake_hand.hand.grasp import preset_grasp
+from drake_hand.hand.kinematics import yaw_from_quaternion
+from drake_hand.hand.plant import object_pose
 from drake_hand.scenario import Box, load_scenario
 
 
@@ -103,3 +109,79 @@ def test_likelihood_bit_for_bit(layout, masked):
     np.testing.assert_array_equal(
         beam_log_likelihood(z_meas, z_exp, valid_mask=valid),
         ref.beam_log_likelihood_dense(z_meas, z_exp, valid_mask=valid))
+
+
+def test_resampling_kernels_equal_numpy():
+    rng = np.random.default_rng(11)
+    for n in (1, 7, 500):
+        w = rng.random(n) ** 6
+        w[rng.random(n) < 0.3] = 0.0
+        w[0] += 1e-3
+        u = np.random.default_rng(n).random()
+        c = np.cumsum(w)
+        c /= c[-1]
+        c[-1] = 1.0
+        want = np.minimum(np.searchsorted(c, (u + np.arange(n)) / n, side="right"), n - 1)
+        np.testing.assert_array_equal(systematic_resample(w, np.random.default_rng(n)), want)
+    with pytest.raises(ValueError):
+        systematic_resample(np.array([0.5, np.nan]), rng)
+    particles, idx = rng.normal(size=(50, 3)), rng.integers(0, 50, 50)
+    noise, std = rng.normal(size=(50, 3)), np.array([1e-4, 2e-4, 0.01])
+    np.testing.assert_array_equal(gather_jittered(particles, idx, noise, std),
+                                  particles[idx] + noise * std)
+
+
+def test_reject_and_max():
+    log_w = np.array([-1.0, -3.0, -0.5, -2.0])
+    n, m = reject_and_max(log_w, np.array([False, False, True, False]))
+    assert (n, m) == (1, -1.0) and log_w[2] == -np.inf
+    keep = np.array([-1.0, -2.0])
+    n, m = reject_and_max(keep, np.ones(2, bool))  # all rejected: the weights stay
+    assert (n, m) == (2, -1.0) and np.all(np.isfinite(keep))
+    assert np.isnan(reject_and_max(np.array([0.0, np.nan, 1.0]), np.zeros(3, bool))[1])
+
+
+def _rollout_as_first_written(model, q_prev, q_now, xytheta, duration):
+    """The motion model's rollout as first written: the context set joint by joint, one step
+    after the other, each input fixed anew."""
+    p, pc, h = model.plant, model.pc, model.handles
+    model.context.SetTime(0.0)
+    p.SetPositions(pc, np.zeros(p.num_positions()))
+    p.SetVelocities(pc, np.zeros(p.num_velocities()))
+    for j, v in zip(h.joints, q_prev):
+        j.set_angle(pc, float(v))
+    p.SetFreeBodyPose(pc, h.object_body, object_pose(model.scenario, xytheta[:2], xytheta[2]))
+
+    def xyth():
+        q = p.GetPositions(pc)[model._obj_q: model._obj_q + 7]
+        return np.array([q[4], q[5], yaw_from_quaternion(*q[:4])])
+
+    start = xyth()
+    n = max(1, int(round(duration / model.time_step)))
+    u = np.zeros(2 * model._nact)
+    for k in range(1, n + 1):
+        u[model._finger_slots] = q_prev + (q_now - q_prev) * (k / n)
+        u[model._nact + model._finger_slots] = (q_now - q_prev) / (n * model.time_step)
+        model._desired.FixValue(pc, u)
+        pc.SetDiscreteState(p.EvalUniquePeriodicDiscreteUpdate(pc).value())
+    d = xyth() - start
+    d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
+    return d
+
+
+def test_motion_model_equals_sequential_rollouts():
+    """Both rollouts' first steps from one start state, the start written directly: the same
+    displacement to the bit as two rollouts set up and run one after the other."""
+    s = load_scenario()
+    model = ObjectMotionModel(s)
+    q0 = preset_grasp(s)
+    pose = np.array(list(s.object.initial_xy) + [0.3])
+    for k in range(4):
+        q_prev = q0 + 0.03 * np.sin(k) * (q0 > 0.1)
+        q_now = q_prev + 0.01 * (-1) ** k * (q0 > 0.1)  # beyond the still threshold
+        xyt = pose + [0.001 * k, -0.0005 * k, 0.0]
+        want = (_rollout_as_first_written(model, q_prev, q_now, xyt, 1 / 30)
+                - _rollout_as_first_written(model, q_prev, q_prev, xyt, 1 / 30))
+        got = model.displacement(q_prev, q_now, xyt, 1 / 30)
+        assert np.abs(want).max() > 1e-5  # the object does move
+        np.testing.assert_array_equal(got, want)
