@@ -17,6 +17,7 @@ import math
 
 import numba
 import numpy as np
+from pydrake.multibody.tree import BodyIndex
 
 from drake_hand.geometry.raycast import (NJIT, cast, nearest_box_cylinder_hits,
                                          upright_cylinder_hits)
@@ -111,6 +112,11 @@ class BeamSensorModel:
         self._moving = [k for k, b in enumerate(self._beams.target_bodies) if int(b) in moved]
         _, _, self._static_R, self._static_pos = self._beams.poses_from_plant(
             plant, self._fk_context)
+        # The bodies hand_view reads: the sensors', the moving targets' and the tips.
+        keys = dict.fromkeys([*(int(b) for b in self._beams.sensor_bodies),
+                              *(int(self._beams.target_bodies[k]) for k in self._moving),
+                              *self._tip_indices])
+        self._fk_bodies = [(k, plant.get_body(BodyIndex(k))) for k in keys]
 
     def hand_view(self, q6) -> HandView:
         """The hand at joints q6 (6, rad): beams, hand hits, geometry poses, pad centres."""
@@ -118,7 +124,7 @@ class BeamSensorModel:
         q = p.GetPositions(ctx)
         q[self._h.joint_q_index] = q6
         p.SetPositions(ctx, q)
-        X_WB = self._beams.body_poses_from_plant(p, ctx, self._tip_indices)
+        X_WB = {k: p.EvalBodyPoseInWorld(ctx, body) for k, body in self._fk_bodies}
         o, d, R_moving, pos_moving = self._beams.poses_from_plant(p, ctx, X_WB, self._moving)
         R, pos = self._static_R.copy(), self._static_pos.copy()
         R[self._moving], pos[self._moving] = R_moving, pos_moving
