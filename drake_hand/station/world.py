@@ -57,30 +57,33 @@ def _scaled(shape, k: float):
     raise TypeError(f"unknown object shape {shape!r}")
 
 
+# Where each world field lands in the station's scenario: (section, attribute); the object's
+# scale is applied to its shape instead (`_scaled`).
+WORLD_TARGETS = {
+    "table_friction": ("object", "mu_table"),
+    "pad_friction": ("object", "mu_fingertip"),
+    "object_mass": ("object", "mass"),
+    "tof_noise_std_mm": ("tof", "noise_std_mm"),
+    "tof_glitch_probability": ("tof", "glitch_probability"),
+    "tof_cone_half_angle_deg": ("tof", "cone_half_angle_deg"),
+    "tof_offset_mm": ("tof", "offset_mm"),
+    "servo_current_limit": ("servo", "current_limit"),
+}
+assert set(WORLD_TARGETS) | {"object_scale"} == {f.name for f in dc.fields(WorldConfig)}
+
+
 def station_scenario(scenario: Scenario, values: dict) -> Scenario:
     """A copy of `scenario` with the world's `values` (from `sample_world`) applied: what the
     simulated station (plant, ToF, servo limit) is built from."""
     s = copy.deepcopy(scenario)
     if not values:
         return s
-    o, tof = s.object, s.tof
-    if "table_friction" in values:
-        o.mu_table = values["table_friction"]
-    if "pad_friction" in values:
-        o.mu_fingertip = values["pad_friction"]
-    if "object_mass" in values:
-        o.mass = values["object_mass"]
-    if "object_scale" in values:
-        o.shape = _scaled(o.shape, values["object_scale"])
-    if "tof_noise_std_mm" in values:
-        tof.noise_std_mm = values["tof_noise_std_mm"]
-    if "tof_glitch_probability" in values:
-        tof.glitch_probability = values["tof_glitch_probability"]
-    if "tof_cone_half_angle_deg" in values:
-        tof.cone_half_angle_deg = values["tof_cone_half_angle_deg"]
-    if "tof_offset_mm" in values:
-        tof.offset_mm = list(values["tof_offset_mm"])
-    if "servo_current_limit" in values:
-        s.servo.current_limit = values["servo_current_limit"]
+    for name, value in values.items():
+        if name == "object_scale":
+            s.object.shape = _scaled(s.object.shape, value)
+        else:
+            section, attribute = WORLD_TARGETS[name]
+            setattr(getattr(s, section), attribute,
+                    list(value) if isinstance(value, list) else value)
     s.world = WorldConfig()  # applied: the station's copy has no world left to draw
     return s
