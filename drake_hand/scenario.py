@@ -255,6 +255,10 @@ class ControllerConfig:
     # command computed from the measurements at t is applied from t + 1 / rate_hz) or
     # "instant" (at t, as if a decision took no time).
     latency: str = "next_period"
+    # With "next_period" latency, start each decision's rollouts from the state predicted at
+    # the time its plan takes effect (the rollout model runs the plan that executes meanwhile,
+    # one period from the estimated state) instead of the state at the measurements.
+    latency_compensation: bool = False
     seed: int = 2
 
 
@@ -696,6 +700,9 @@ def validate(s: Scenario) -> None:
     _length("controller.rollout_planar_damping", c.rollout_planar_damping, 3)
     _one_of("controller.selection", c.selection, ("averages", "min_sample"))
     _one_of("controller.latency", c.latency, ("next_period", "instant"))
+    if c.latency_compensation and c.latency != "next_period":
+        raise ScenarioError("controller.latency_compensation needs controller.latency "
+                            f"next_period, got {c.latency!r}")
     if c.rollout_processes < 1:
         raise ScenarioError(
             f"controller.rollout_processes must be >= 1, got {c.rollout_processes}")

@@ -249,3 +249,35 @@ def test_background_decisions_need_next_period_latency(scenario):
         HybridMPPIController(s, rollouts=_ToyRollouts(), decisions="realtime")
     with pytest.raises(ValueError, match="decisions"):
         HybridMPPIController(scenario, rollouts=_ToyRollouts(), decisions="sometimes")
+
+
+def test_latency_compensation_starts_rollouts_where_the_running_plan_ends(scenario):
+    """With controller.latency_compensation a decision's rollouts start from the rollout model's
+    state after the plan that runs until the new one takes effect (one period of it, in the
+    current configuration), not from the measured state; without it, from the measured state."""
+    q, m, obj = mid_task_state(scenario, xy=(0.0, 0.045))
+    inputs = {}
+    for compensate in (False, True):
+        s = dc.replace(scenario, controller=dc.replace(scenario.controller,
+                                                       latency_compensation=compensate))
+        ctrl = HybridMPPIController(s, skip_approach=True)
+        ctx = ctrl.CreateDefaultContext()
+        ctrl.GetInputPort("joint_position_measured").FixValue(ctx, q)
+        ctrl.GetInputPort("motor_position_measured").FixValue(ctx, m)
+        ctrl.GetInputPort("object_pose_estimated").FixValue(ctx, obj)
+        _decide(ctrl, ctx, 0.0)  # the first decision: its plan is pending
+        state = dc.replace(ctrl.get_state(ctx))
+        inputs[compensate] = (ctrl._decision_input(state, q, m, obj, False), state, ctrl)
+    plain, _, ctrl = inputs[False]
+    comp, state, ctrl_c = inputs[True]
+    engine = ctrl_c.rollouts
+    measured = engine.start_state(q, m, obj)
+    np.testing.assert_array_equal(plain.x0, measured)
+    np.testing.assert_array_equal(plain.obj_xy, obj[:2])
+    want = engine.advance(measured, state.config, state.pending_plan)
+    np.testing.assert_array_equal(comp.x0, want)
+    xy = engine.object_pose_from_states(want[:, None])[0][0]
+    np.testing.assert_array_equal(comp.obj_xy, xy)
+    # the pending plan winds the motors: the predicted start differs from the measured one
+    motors = [j.position_start() for j in engine.handles.motors]
+    assert np.max(np.abs(comp.x0[motors] - measured[motors])) > 1e-3

@@ -39,6 +39,8 @@ def _write(tmp_path, text):
     ("object: {mass: -1}", "object.mass"),
     ("controller: {stall_decisions: -1}", "controller.stall_decisions"),
     ("controller: {latency: later}", "controller.latency"),
+    ("controller: {latency: instant, latency_compensation: true}",
+     "controller.latency_compensation"),
     ("controller: {selection: best}", "controller.selection"),
     ("controller: {rollout_contact_approximation: tamsi}",
      "controller.rollout_contact_approximation"),

@@ -31,7 +31,9 @@ Latency (controller.latency): with "next_period" (the default) the plan an MPPI 
 computes from the measurements at t is held in the state as pending and takes effect at the
 next decision, t + period, as on the hand, where a decision takes up to one period of wall time
 and its command can only be sent after it; during [t, t + period) the previous decision's plan
-runs. Samples are rate-limited from the end of the plan that will precede them. With "instant"
+runs. Samples are rate-limited from the end of the plan that will precede them; with
+controller.latency_compensation the rollouts also start from the state the rollout model
+predicts for t + period (that plan run for one period from the estimate). With "instant"
 the plan takes effect at t (a decision taking no time; the paper's simulation). The approach
 and close phases (scripted, a few ms) are never delayed. `predicted_object_displacement` and the
 stall rule refer to the plan executing over the coming period.
@@ -98,7 +100,8 @@ class _DecisionInput:
     else)."""
 
     x0: np.ndarray  # rollout start state
-    obj_xy: np.ndarray  # estimated object (x, y) at the update, m
+    obj_xy: np.ndarray  # object (x, y) in x0, m: the estimate at the update, or (with
+    # controller.latency_compensation) the model's prediction for when the plan takes effect
     nominals: np.ndarray  # (K, T, 2) warm start, clipped to the anti-windup band
     config: int  # the current configuration (for the switching rule)
     rng_counter: int
@@ -185,6 +188,7 @@ class HybridMPPIController(LeafSystem):
         self._worker = (ThreadPoolExecutor(max_workers=1, thread_name_prefix="mppi")
                         if decisions != "inline" else None)
         self._delayed = c.latency == "next_period"
+        self._compensate = c.latency_compensation
         self._params = MPPIParams.from_scenario(scenario)
         self._mppi = HybridMPPI(self._params, scenario.object.goal_xy)
         self._step = c.horizon_step  # s, one horizon step
@@ -347,8 +351,14 @@ class HybridMPPIController(LeafSystem):
         # The command the new plan follows on: the end of the plan that runs before it.
         before = s.pending_plan if (self._delayed and s.pending_plan is not None) else s.plan
         start = np.clip(before[-1] if before.shape[0] > 0 else m, lo, hi)
-        return _DecisionInput(x0=self._rollouts.start_state(q, m, obj),
-                              obj_xy=np.asarray(obj[:2], float).copy(),
+        x0 = self._rollouts.start_state(q, m, obj)
+        obj_xy = np.asarray(obj[:2], float).copy()
+        if self._compensate and s.config >= 0:
+            # `before` runs in the current configuration from now until the new plan takes
+            # effect, one period on: start the new plan's rollouts where the model puts it.
+            x0 = self._rollouts.advance(x0, s.config, before[:self._steps_per_period])
+            obj_xy = self._rollouts.object_pose_from_states(x0[:, None])[0][0]
+        return _DecisionInput(x0=x0, obj_xy=obj_xy,
                               nominals=s.nominals.copy(), config=s.config, rng_counter=counter,
                               start=start, set_aside=set_aside)
 

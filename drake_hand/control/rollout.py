@@ -122,6 +122,12 @@ class RolloutEngine:
             p.SetFreeBodyPose(pc, h.object_body, object_pose(self.scenario, (x, y), th))
         return p.GetPositionsAndVelocities(pc).copy()
 
+    def advance(self, x0, config: int, actions) -> np.ndarray:
+        """The state after holding each of `actions` (T, 2; motor commands, rad) for one
+        horizon step in configuration `config`, from x0, in this process."""
+        actions = np.clip(np.asarray(actions, float), self.lo, self.hi)
+        return self._step_direct(int(config), np.asarray(x0, float), actions[None])[:, -1, 0]
+
     def object_pose_from_states(self, X) -> tuple[np.ndarray, np.ndarray]:
         """X (nx, n) -> (xy (n, 2), yaw (n,)) of the object."""
         if self._planar is not None:
