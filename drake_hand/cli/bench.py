@@ -141,30 +141,3 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                        f"{a['other_finger']:.2f}, own finger {a['own_finger']:.2f}, "
                        f"nothing {a['nothing']:.2f} ({a['grasps']} grasps)")
         write_json(json_out, res)
-
-    @bench_app.command("beams-trials")
-    def beams_trials(
-        a: Path = typer.Argument(..., help="An experiment's --out directory (today's layout)."),
-        b: Path = typer.Argument(..., help="Another one (the layout to compare)."),
-        json_out: Optional[Path] = typer.Option(None, "--json", help="Write the results here."),
-        sensing: str = typer.Option("proximity", help="The sensing mode to pair."),
-    ):
-        """Two experiments paired by seed: successes, pose error (Wilcoxon signed-rank), and
-        the estimator's beams on the object during manipulation."""
-        from drake_hand.experiments.beam_study import paired_trials
-
-        for name, d in (("A", a), ("B", b)):
-            if not (Path(d) / "trials").is_dir():
-                fail(f"{name} = {str(d)!r}: no trials/ folder (an experiment's --out)")
-        check_writable("--json", json_out)
-        r = paired_trials(a, b, sensing)
-        for key in ("a_side", "b_side"):
-            v = r[key]
-            typer.echo(f"{r[key[0]]}: {v['successes']}/{len(r['seeds'])} successes, pose error "
-                       f"mean {v['avg_pose_error_mm_mean']:.2f} mm, beams on the object "
-                       f"{v['beams_on_object_mean']:.2f} of 8")
-        if "wilcoxon" in r:
-            w = r["wilcoxon"]
-            typer.echo(f"Wilcoxon signed-rank (n = {w['n']}): p = {w['p']:.3g}, median B - A "
-                       f"{w['median_difference_mm_b_minus_a']:+.2f} mm")
-        write_json(json_out, r)

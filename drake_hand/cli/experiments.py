@@ -100,6 +100,7 @@ def _emulated_trial(s, duration, json_out=None):
 
 def register(app: typer.Typer, bench_app: typer.Typer) -> None:
     _register_report(app)
+    _register_compare(app)
 
     @app.command()
     def trial(
@@ -244,6 +245,33 @@ def _register_report(app: typer.Typer) -> None:
         for line in summary["tests"]:
             typer.echo(line)
         typer.echo(f"wrote {out / 'index.html'}")
+
+
+def _register_compare(app: typer.Typer) -> None:
+    @app.command()
+    def compare(
+        a: Path = typer.Argument(..., help="An experiment's --out directory (with trials/)."),
+        b: Path = typer.Argument(..., help="Another one, to compare with A seed by seed."),
+        json_out: Optional[Path] = typer.Option(None, "--json", help="Write the results here."),
+        sensing: str = typer.Option("proximity", help="The sensing mode to pair."),
+    ):
+        """Two experiments paired by seed: successes (McNemar's exact test), pose error, goal
+        distance and execution time (Wilcoxon signed-rank), failure causes, beams on the
+        object."""
+        from drake_hand.experiments.paired import paired_trials, summary_lines
+
+        for name, d in (("A", a), ("B", b)):
+            if not (Path(d) / "trials").is_dir():
+                fail(f"{name} = {str(d)!r}: no trials/ folder (an experiment's --out)")
+        if sensing not in Sensing.__members__:
+            fail(f"--sensing: unknown mode {sensing!r} (proximity, tactile, fiducial)")
+        check_writable("--json", json_out)
+        r = paired_trials(a, b, sensing)
+        if not r["seeds"]:
+            fail(f"A and B share no {sensing} trial (no seed in both)")
+        for line in summary_lines(r):
+            typer.echo(line)
+        write_json(json_out, r)
 
 
 SEEDS_HELP = ("tuning (seeds 0-999: for choosing anything), evaluation (from 10000: for "

@@ -1,0 +1,125 @@
+"""Two experiments compared seed by seed (`drake-hand compare A B`).
+
+Each argument is an experiment's `--out` directory (`experiment` or `generalize`); trials of one
+sensing mode that both ran (same seed) form the pairs. Trials are chaotic, so a design
+comparison rests on paired tests over many seeds:
+
+- success: counts, and McNemar's exact test on the discordant pairs (seeds where exactly one
+  side succeeded; `scipy.stats.binomtest` with p = 1/2, two-sided);
+- average pose error and final goal distance over all pairs, execution time over the pairs in
+  which both succeeded: the Wilcoxon signed-rank test (`scipy.stats.wilcoxon`, two-sided);
+- per side: where the failures came from (`failures.failure_cause`), trials whose estimate was
+  lost, and the estimator's beams on the object during manipulation.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from drake_hand.experiments.failures import failure_cause
+
+def load_trials(directory, sensing: str) -> dict:
+    """{seed: trial result} of one sensing mode in an experiment's trials/ folder."""
+    out = {}
+    for f in sorted(Path(directory, "trials").glob("*.json")):
+        r = json.loads(f.read_text())
+        if r.get("sensing") == sensing:
+            out[int(r["seed"])] = r
+    return out
+
+
+def _beams(r) -> float | None:
+    s = r.get("series", {})
+    b = [v for v, ph in zip(s.get("beams_on_object", []), s.get("phase", []))
+         if ph and v >= 0]  # the series' phase: 1 during manipulation
+    return float(np.mean(b)) if b else None
+
+
+def _wilcoxon(a, b, name: str) -> dict:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    out = {"n": int(len(a)), "a_median": float(np.median(a)) if len(a) else None,
+           "b_median": float(np.median(b)) if len(b) else None}
+    if len(a) >= 2 and np.any(a != b):
+        w = stats.wilcoxon(a, b, alternative="two-sided")
+        out.update({"p": float(w.pvalue), "statistic": float(w.statistic),
+                    f"median_difference_{name}_b_minus_a": float(np.median(b - a)),
+                    "b_lower_in": int(np.sum(b < a))})
+    return out
+
+
+def paired_trials(dir_a, dir_b, sensing: str = "proximity") -> dict:
+    """The comparison described in the module docstring, as a JSON-ready dict."""
+    a, b = load_trials(dir_a, sensing), load_trials(dir_b, sensing)
+    seeds = sorted(set(a) & set(b))
+
+    def side(runs) -> dict:
+        beams = [v for v in (_beams(runs[k]) for k in seeds) if v is not None]
+        causes: dict = {}
+        for k in seeds:
+            c = failure_cause(runs[k])
+            causes[c] = causes.get(c, 0) + 1
+        errs = [runs[k]["avg_pose_error_mm"] for k in seeds]
+        return {
+            "successes": int(sum(bool(runs[k]["success"]) for k in seeds)),
+            "estimate_lost": int(sum(bool(runs[k].get("estimate_lost")) for k in seeds)),
+            "causes": causes,
+            "avg_pose_error_mm_mean": float(np.mean(errs)) if errs else None,
+            "avg_pose_error_mm_median": float(np.median(errs)) if errs else None,
+            "beams_on_object_mean": float(np.mean(beams)) if beams else None,
+            "per_seed": {int(k): {"success": bool(runs[k]["success"]),
+                                  "avg_pose_error_mm": float(runs[k]["avg_pose_error_mm"]),
+                                  "final_goal_distance_mm": runs[k]["final_goal_distance_mm"],
+                                  "execution_time_s": runs[k].get("execution_time_s"),
+                                  "cause": failure_cause(runs[k]),
+                                  "beams_on_object_mean": _beams(runs[k])} for k in seeds},
+        }
+
+    out = {"a": str(dir_a), "b": str(dir_b), "sensing": sensing, "seeds": seeds,
+           "a_side": side(a), "b_side": side(b)}
+    only_a = sum(bool(a[k]["success"]) and not b[k]["success"] for k in seeds)
+    only_b = sum(bool(b[k]["success"]) and not a[k]["success"] for k in seeds)
+    mc = {"only_a_succeeded": int(only_a), "only_b_succeeded": int(only_b)}
+    if only_a + only_b:
+        mc["p"] = float(stats.binomtest(only_a, only_a + only_b, 0.5).pvalue)
+    out["mcnemar_exact"] = mc
+    out["wilcoxon"] = _wilcoxon([a[k]["avg_pose_error_mm"] for k in seeds],
+                                [b[k]["avg_pose_error_mm"] for k in seeds], "mm")
+    out["goal_distance"] = _wilcoxon([a[k]["final_goal_distance_mm"] for k in seeds],
+                                     [b[k]["final_goal_distance_mm"] for k in seeds], "mm")
+    both = [k for k in seeds if a[k]["success"] and b[k]["success"]]
+    out["execution_time_both_successful"] = _wilcoxon(
+        [a[k]["execution_time_s"] for k in both], [b[k]["execution_time_s"] for k in both], "s")
+    return out
+
+
+def summary_lines(r: dict) -> list[str]:
+    """The comparison in a few printed lines."""
+    n = len(r["seeds"])
+    lines = []
+    for key, label in (("a_side", "A"), ("b_side", "B")):
+        v = r[key]
+        beams = v["beams_on_object_mean"]
+        failures = ", ".join(f"{c} {k}" for c, k in sorted(v["causes"].items())
+                             if c != "success") or "none"
+        lines.append(f"{label} {r[key[0]]}: {v['successes']}/{n} successes (failures: {failures}),"
+                     f" pose error mean {v['avg_pose_error_mm_mean']:.2f} mm, estimate lost in "
+                     f"{v['estimate_lost']}, beams on the object "
+                     f"{'n/a' if beams is None else f'{beams:.2f}'} of 8")
+    mc = r["mcnemar_exact"]
+    lines.append(f"success, McNemar exact: only A {mc['only_a_succeeded']}, only B "
+                 f"{mc['only_b_succeeded']}, p = {mc.get('p', 1.0):.3g}")
+    for key, label, unit in (("wilcoxon", "pose error", "mm"),
+                             ("goal_distance", "final goal distance", "mm"),
+                             ("execution_time_both_successful", "execution time (both succeeded)",
+                              "s")):
+        w = r[key]
+        if "p" in w:
+            diff = w[f"median_difference_{unit}_b_minus_a"]
+            lines.append(f"{label}, Wilcoxon signed-rank (n = {w['n']}): median A "
+                         f"{w['a_median']:.2f}, B {w['b_median']:.2f} {unit}, median B - A "
+                         f"{diff:+.2f} {unit}, p = {w['p']:.3g}")
+    return lines

@@ -1,0 +1,54 @@
+"""`drake-hand compare`: two experiments paired by seed, against hand-computed answers."""
+
+import json
+
+import numpy as np
+from scipy import stats
+from typer.testing import CliRunner
+
+from drake_hand.cli import app
+from drake_hand.experiments.paired import paired_trials
+
+
+def _write(directory, seed, success, err, time_s, goal_mm, sensing="proximity"):
+    d = directory / "trials"
+    d.mkdir(parents=True, exist_ok=True)
+    t = np.arange(0.0, 20.0, 0.5)
+    series = {"t": t.tolist(), "true_xy": [[0.0, 0.045]] * len(t),
+              "est_xy": [[0.0, 0.045]] * len(t), "phase": [1] * len(t),
+              "beams_on_object": [2] * len(t)}
+    r = {"sensing": sensing, "seed": seed, "success": success, "avg_pose_error_mm": err,
+         "final_goal_distance_mm": goal_mm, "execution_time_s": time_s if success else None,
+         "first_contact_time_s": 6.0, "estimate_lost": False, "goal_xy": [0.045, 0.045],
+         "series": series}
+    (d / f"{sensing}_{seed}_x.json").write_text(json.dumps(r))
+
+
+def test_pairs_by_seed_with_mcnemar_and_wilcoxon(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    rng = np.random.default_rng(0)
+    errs_a = rng.uniform(1.0, 3.0, 12)
+    errs_b = errs_a - rng.uniform(0.1, 0.5, 12)  # B better on every seed
+    # successes: A fails seeds 0-5, B fails only seed 0 -> discordant pairs: 5 only-B, 0 only-A
+    for k in range(12):
+        _write(a, k, k >= 6, errs_a[k], 10.0 + k, 5.0)
+        _write(b, k, k >= 1, errs_b[k], 8.0 + k, 4.0)
+    _write(a, 99, True, 1.0, 5.0, 1.0)  # seed only in A: not paired
+    _write(b, 5, True, 9.0, 1.0, 1.0, sensing="tactile")  # another mode: ignored
+    r = paired_trials(a, b)
+    assert r["seeds"] == list(range(12))
+    assert r["a_side"]["successes"] == 6 and r["b_side"]["successes"] == 11
+    mc = r["mcnemar_exact"]
+    assert (mc["only_a_succeeded"], mc["only_b_succeeded"]) == (0, 5)
+    np.testing.assert_allclose(mc["p"], 2 * 0.5 ** 5)  # exact two-sided binomial
+    w = r["wilcoxon"]
+    np.testing.assert_allclose(w["p"], stats.wilcoxon(errs_a, errs_b).pvalue)
+    assert w["b_lower_in"] == 12 and w["median_difference_mm_b_minus_a"] < 0
+    t = r["execution_time_both_successful"]
+    assert t["n"] == 6 and t["median_difference_s_b_minus_a"] == -2.0
+    assert r["a_side"]["beams_on_object_mean"] == 2.0
+
+
+def test_compare_cli_refuses_a_folder_without_trials(tmp_path):
+    res = CliRunner().invoke(app, ["compare", str(tmp_path), str(tmp_path)])
+    assert res.exit_code == 2 and "no trials/ folder" in res.output
