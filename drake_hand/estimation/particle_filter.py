@@ -123,9 +123,9 @@ class ParticleFilterEstimator(LeafSystem):
         self._radius = planar_radius(obj.shape)
         self._init_std = np.asarray(cfg.initial_std, float)[: self.D]
         self._motion_std = np.asarray(cfg.motion_noise_std, float)[: self.D]
-        self._rough_std = (np.zeros(3) if roughening_std is None
-                           else np.broadcast_to(np.asarray(roughening_std, float), (3,)))[: self.D]
-        self._rough_std = np.ascontiguousarray(self._rough_std)
+        self._rough_std = np.ascontiguousarray(
+            (np.zeros(3) if roughening_std is None
+             else np.broadcast_to(np.asarray(roughening_std, float), (3,)))[: self.D])
         self._roughen = bool(np.any(self._rough_std > 0))
         # Beam model: infinitesimal beams (the paper's) unless a cone is asked for, here or in
         # the scenario (`estimator.cone_half_angle_deg` / `cone_rays`).
@@ -180,10 +180,6 @@ class ParticleFilterEstimator(LeafSystem):
         return PFState(particles=particles, log_w=log_w, mean=mean, cov=cov, reinits=reinits,
                        ess=float(self.N), **kw)
 
-    @staticmethod
-    def _no_penetration(n: int) -> np.ndarray:
-        return np.zeros(n, bool)
-
     def _moments(self, particles, w):
         mean, cov = weighted_mean_cov(particles, w)
         m3 = np.array([mean[0], mean[1], mean[2] if self.D == 3 else self._initial_pose[2]])
@@ -222,7 +218,7 @@ class ParticleFilterEstimator(LeafSystem):
         # weights are kept for this step instead of discarding the whole set, which would
         # re-initialise around the same wrong mean.
         pen = (self._sensor.penetrating(particles, view) if cfg.reject_penetrating
-               else self._no_penetration(len(new_log_w)))
+               else np.zeros(len(new_log_w), bool))
         n_pen, m = reject_and_max(new_log_w, pen)
         counters = dict(rejected=s.rejected + n_rej, penetrating=n_pen, q_prev=q6.copy())
         if not np.isfinite(m):

@@ -85,10 +85,10 @@ class BeamGeometry:
         """(R (K,3,3), p (K,3)) of the targets in W, from the plant's kinematics."""
         return self.poses_from_plant(plant, plant_context)[2:]
 
-    def body_poses_from_plant(self, plant, plant_context, extra=()) -> dict:
-        """{body index: X_WB} for the sensor and target bodies and the BodyIndex list
-        `extra`, each read once from the plant's kinematics."""
-        keys = dict.fromkeys(int(b) for b in [*self.sensor_bodies, *self.target_bodies, *extra])
+    def body_poses_from_plant(self, plant, plant_context) -> dict:
+        """{body index (int): X_WB} for the sensor and target bodies, each read once from the
+        plant's kinematics."""
+        keys = dict.fromkeys(int(b) for b in [*self.sensor_bodies, *self.target_bodies])
         return {k: plant.EvalBodyPoseInWorld(plant_context, plant.get_body(BodyIndex(k)))
                 for k in keys}
 
