@@ -63,3 +63,24 @@ def test_start_grasp_reach_matches_the_stall_analysis():
     oy = c[:, None, 1] + R * np.sin(phi)[None]
     best = np.max(np.where(oy >= s.object.shape.radius, ox, -np.inf))
     assert 0.024 < best < 0.033 < s.object.goal_xy[0]
+
+
+@pytest.mark.parametrize("x", [-0.03, 0.0, 0.03])
+def test_box_grasp_puts_the_pads_on_opposite_faces_at_one_height(x):
+    """A box's preset grasp: each pad `squeeze` into its face (pad_gaps = -squeeze), both on one
+    normal of the faces (no couple), within the faces; its inscribed circle would put a pad
+    far inside the box at some of these positions."""
+    from drake_hand.hand.grasp import FACE_MARGIN
+    from drake_hand.hand.kinematics import pad_gaps
+
+    s = load_scenario("diagrams/square_prism.yaml")
+    kin = FingertipKinematics.make(s)
+    xy = np.array([x, 0.055])
+    q = preset_grasp(s, xy, squeeze=0.002, kin=kin)
+    c = kin.pad_centers(q)
+    np.testing.assert_allclose(pad_gaps(c, xy, 0.0, s.object.shape), [-0.002, -0.002], atol=5e-4)
+    half = s.object.shape.size[1] / 2
+    heights = c[:, 1] - xy[1]  # along the x-facing faces (yaw 0)
+    assert abs(heights[0] - heights[1]) < 1e-3
+    assert np.all(np.abs(heights) <= half - FACE_MARGIN + 1e-4)
+    assert c[0][0] < x - half and c[1][0] > x + half  # on the -x and +x faces

@@ -11,8 +11,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
-from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, planar_radius
-from drake_hand.scenario import Scenario
+from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, pad_gaps, planar_radius
+from drake_hand.scenario import Box, Scenario
+
+
+FACE_MARGIN = 0.005  # m, a box contact's least distance from the face's edges
 
 
 def preset_grasp(scenario: Scenario, xy=None, squeeze: float = 0.002,
@@ -23,11 +26,18 @@ def preset_grasp(scenario: Scenario, xy=None, squeeze: float = 0.002,
     object in front of the module arc, and the two contacts antipodal (on a line through the
     object's axis) so that the squeeze does not push the object across the table; the remaining
     freedom keeps each finger's joints near equal flexion. Both fingers are solved together.
-    For non-round objects R is the shape's inscribed radius in the plane.
+    A box (at the scenario's initial yaw) is grasped on two opposite faces, both contacts at the
+    same height along the faces and at least FACE_MARGIN from their edges: contacts not on one
+    normal of the faces would form a couple that turns the box while the fingers close (a
+    grasp planned for the box's inscribed circle puts the pads up to 16 mm inside a 70 mm box).
     """
     kin = kin or FingertipKinematics.make(scenario)
     xy = np.asarray(scenario.object.initial_xy if xy is None else xy, float)
-    radius = planar_radius(scenario.object.shape)
+    shape = scenario.object.shape
+    radius = planar_radius(shape)
+    yaw = float(scenario.object.initial_theta)
+    box = isinstance(shape, Box)
+    half_y = shape.size[1] / 2 if box else 0.0
 
     def residual(q6):
         c = kin.pad_centers(q6)
@@ -35,8 +45,16 @@ def preset_grasp(scenario: Scenario, xy=None, squeeze: float = 0.002,
         v = xy[None, :] - c  # pad centre -> object axis
         dist = np.linalg.norm(v, axis=1)
         u = v / dist[:, None]
+        if box:  # the pads on opposite faces at the same height along them: no couple
+            contact = (pad_gaps(c, xy, yaw, shape) + squeeze) * 400.0
+            ly = -np.sin(yaw) * v[:, 0] + np.cos(yaw) * v[:, 1]  # contact heights, box frame
+            on_face = np.maximum(np.abs(ly) - (half_y - FACE_MARGIN), 0.0)
+            face = np.concatenate([[(ly[0] - ly[1]) * 100.0], on_face * 400.0])
+        else:
+            contact = (dist - (radius + PAD_RADIUS - squeeze)) * 400.0
+            face = []
         return np.concatenate([
-            (dist - (radius + PAD_RADIUS - squeeze)) * 400.0,
+            contact, face,
             (n[:, 0] * u[:, 1] - n[:, 1] * u[:, 0]) * 1.5,  # object ahead of the module arc
             (u[0] + u[1]) * 1.0,  # antipodal contacts
             0.05 * (q6.reshape(2, 3) - q6.reshape(2, 3).mean(axis=1, keepdims=True)).ravel(),
