@@ -23,8 +23,9 @@ State x = (x, y) of the object's axis in W [m] (`estimator.state: xy`, the paper
 3. particles whose footprint would penetrate a fingertip pad (circle of PAD_RADIUS about the
    module-arc centre) or a finger link (planar box) by more than PENETRATION_TOLERANCE get zero
    weight (`reject_penetrating`).
-4. systematic resampling when ESS < resample_ess_fraction * N, followed by a small roughening
-   jitter (`roughening_std`, default 0.1 mm; see the report in tests/test_particle_filter.py).
+4. systematic resampling when ESS < resample_ess_fraction * N, optionally followed by a
+   roughening jitter (the constructor's `roughening_std`, m; none by default: the motion noise
+   of the next update spreads the copies).
    If every weight vanishes, the particles are re-initialised around the last estimate
    (initial_std) and a warning is logged.
 
