@@ -143,3 +143,21 @@ def test_line_progress_writes_lines_not_redraws():
     assert lines[0].startswith("experiment: 1/10 trials")
     assert lines[1].startswith("experiment: 1/10 trials") and "0 unsuccessful" in lines[1]
     assert lines[-1].startswith("experiment: 10/10 trials") and len(lines) == 3
+
+
+def test_a_trial_that_raises_does_not_stop_the_others(tmp_path):
+    """One job's scenario cannot be read in the worker: its traceback is kept beside its result
+    path, the other trial still runs and is returned, and the failed one stays pending."""
+    import dataclasses as dc
+
+    from drake_hand.experiments.runner import error_path
+
+    jobs = make_jobs(load_scenario(), ["proximity"], parse_seeds("0:2", 2), tmp_path,
+                     replays=False, max_time=0.3)
+    jobs[0] = dc.replace(jobs[0], scenario_yaml="object: {mass: not-a-number}\n")
+    results = run_jobs(jobs)
+    assert [r["seed"] for r in results] == [1]
+    assert pending(jobs) == [jobs[0]]
+    text = error_path(jobs[0]).read_text()
+    assert "not-a-number" in text.splitlines()[0] and "Traceback" in text
+    assert not error_path(jobs[1]).exists()

@@ -308,7 +308,7 @@ def _run_and_report(jobs, scenario, seed_set, modes, out, workers, cluster, dura
     from drake_hand.experiments.machine import scenario_hash
     from drake_hand.experiments.progress import progress_bar
     from drake_hand.experiments.report import write_report
-    from drake_hand.experiments.runner import pending, run_jobs
+    from drake_hand.experiments.runner import error_path, pending, run_jobs
 
     todo = len(pending(jobs))
     engine = (f"Dask cluster {cluster}" if cluster else
@@ -324,6 +324,15 @@ def _run_and_report(jobs, scenario, seed_set, modes, out, workers, cluster, dura
         results = run_jobs(jobs, workers=workers, cluster=cluster, progress=bar)
     finally:
         bar.close()
+    raised = [j for j in jobs if not Path(j.result_path).is_file()]
+    for j in raised:
+        what = error_path(j).read_text().splitlines()[0] if error_path(j).is_file() \
+            else "no result"
+        typer.echo(f"error: trial {j.sensing} seed {j.seed} raised {what} (traceback in "
+                   f"{error_path(j)}; a rerun retries it)", err=True)
+    jobs = [j for j in jobs if Path(j.result_path).is_file()]
+    if not jobs:
+        raise typer.Exit(1)
     summary = write_report(out, jobs, results, seed_set, label, scenario_hash(scenario),
                            engine, load_before, max_time=duration, title=title,
                            goal_xy=goal_xy)
@@ -335,3 +344,7 @@ def _run_and_report(jobs, scenario, seed_set, modes, out, workers, cluster, dura
     for mode, row in summary["failure_causes"].items():
         typer.echo(f"{mode} outcomes: " + ", ".join(f"{c} {n}" for c, n in row.items() if n))
     typer.echo(f"wrote {out / 'index.html'}")
+    if raised:
+        typer.echo(f"error: {len(raised)} of {len(raised) + len(jobs)} trials raised; the report "
+                   "covers the others", err=True)
+        raise typer.Exit(1)

@@ -123,10 +123,14 @@ class RolloutEngine:
         return p.GetPositionsAndVelocities(pc).copy()
 
     def advance(self, x0, config: int, actions) -> np.ndarray:
-        """The state after holding each of `actions` (T, 2; motor commands, rad) for one
-        horizon step in configuration `config`, from x0, in this process."""
+        """The positions after holding each of `actions` (T, 2; motor commands, rad) for one
+        horizon step in configuration `config`, from x0, in this process, at rest (zero
+        velocities, as every rollout start: a joint moving now may be locked in another
+        configuration's context)."""
         actions = np.clip(np.asarray(actions, float), self.lo, self.hi)
-        return self._step_direct(int(config), np.asarray(x0, float), actions[None])[:, -1, 0]
+        x = self._step_direct(int(config), np.asarray(x0, float), actions[None])[:, -1, 0]
+        x[self.nq:] = 0.0
+        return x
 
     def object_pose_from_states(self, X) -> tuple[np.ndarray, np.ndarray]:
         """X (nx, n) -> (xy (n, 2), yaw (n,)) of the object."""

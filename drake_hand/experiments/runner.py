@@ -128,27 +128,46 @@ def save_result(job: TrialJob, result: dict) -> dict:
     return result
 
 
+def error_path(job: TrialJob) -> Path:
+    """Where a trial that raised leaves its traceback (beside its result path)."""
+    return Path(job.result_path).with_suffix(".error.txt")
+
+
 def run_jobs(jobs, workers: int = 1, cluster: str | None = None, progress=None,
              on_result=None) -> list[dict]:
-    """Runs every job not already done (resume) and returns the results of ALL jobs, in the
-    jobs' order (finished ones read back from their files). `progress` is a bar with
+    """Runs every job not already done (resume) and returns the results of the jobs that have
+    one, in the jobs' order (finished ones read back from their files). A trial that raises
+    does not stop the others: its traceback goes to `error_path(job)` (no result file, so a
+    rerun retries it) and it is left out of the list. `progress` is a bar with
     `update()`/`set_postfix_str()` (experiments.progress); `on_result(job, result)` is
     called as each trial finishes."""
     todo = pending(jobs)
     done_before = len(jobs) - len(todo)
     if progress is not None and done_before:
         progress.update(done_before)
-    failures = [0]
+    failures, errors = [0], [0]
 
     def finished(job, result):
-        result = save_result(job, result)
-        failures[0] += not result["success"]
+        if isinstance(result, BaseException):
+            import traceback
+
+            p = error_path(job)
+            p.parent.mkdir(parents=True, exist_ok=True)
+            head = (str(result).strip().splitlines() or [""])[0]
+            p.write_text(f"{type(result).__name__}: {head}\n\n"
+                         + "".join(traceback.format_exception(result)))
+            errors[0] += 1
+        else:
+            result = save_result(job, result)
+            error_path(job).unlink(missing_ok=True)
+            failures[0] += not result["success"]
+            if on_result is not None:
+                on_result(job, result)
         if progress is not None:
             progress.set_postfix_str(f"{failures[0]} unsuccessful"
+                                     + (f", {errors[0]} raised" if errors[0] else "")
                                      + (f", {done_before} resumed" if done_before else ""))
             progress.update(1)
-        if on_result is not None:
-            on_result(job, result)
 
     if todo and cluster is not None:
         _run_dask(todo, cluster, finished, progress)
@@ -156,8 +175,13 @@ def run_jobs(jobs, workers: int = 1, cluster: str | None = None, progress=None,
         _run_processes(todo, workers, finished, progress)
     else:
         for job in todo:
-            finished(job, run_job(job))
-    return [json.loads(Path(j.result_path).read_text()) for j in jobs]
+            try:
+                result = run_job(job)
+            except Exception as e:
+                result = e
+            finished(job, result)
+    return [json.loads(Path(j.result_path).read_text()) for j in jobs
+            if Path(j.result_path).is_file()]
 
 
 def _collect(futures: dict, finished, progress, poll: float = 0.5) -> None:
@@ -168,7 +192,12 @@ def _collect(futures: dict, finished, progress, poll: float = 0.5) -> None:
     remaining = dict(futures)
     while remaining:
         for f in [f for f in remaining if f.done()]:
-            finished(remaining.pop(f), f.result())
+            job = remaining.pop(f)
+            try:
+                result = f.result()
+            except Exception as e:  # the trial raised (or its worker died): keep the others
+                result = e
+            finished(job, result)
         if remaining:
             time.sleep(poll)
             if progress is not None:
