@@ -1,0 +1,2 @@
+controller:
+  stall_decisions: 0
