@@ -57,6 +57,7 @@ from drake_hand.estimation.pf_core import (
     weighted_mean_cov,
 )
 from drake_hand.estimation.sensor_model import PENETRATION_TOLERANCE, BeamSensorModel
+from drake_hand.hand.grasp import preset_grasp
 from drake_hand.hand.kinematics import planar_radius
 from drake_hand.scenario import Scenario
 
@@ -164,6 +165,18 @@ class ParticleFilterEstimator(LeafSystem):
                                      prerequisites_of_calc=ticket)
         self.DeclareInitializationUnrestrictedUpdateEvent(self._on_init)
         self.DeclarePeriodicUnrestrictedUpdateEvent(self.period, update_offset, self._on_update)
+        if self.mode != "fiducial":
+            self._compile_kernels()
+
+    def _compile_kernels(self) -> None:
+        """Runs one sensor update and one resampling on the initial particles at the preset
+        grasp (results discarded), so that numba compiles its kernels, or loads them from its
+        cache, here and not in the first periodic update: on a fresh install that takes seconds,
+        which on the hand would stall the Diagram past the driver's watchdog."""
+        s0 = self.initial_state(0)
+        self.sensor_update(s0, preset_grasp(self._scenario), np.full(NUM_BEAMS, 100.0),
+                           np.random.default_rng(0))
+        systematic_resample(np.full(self.N, 1.0 / self.N), np.random.default_rng(0))
 
     # ------------------------------------------------------------------ pure filter API
     def initial_state(self, reinits: int = 0, around=None, base: PFState | None = None) -> PFState:
