@@ -271,6 +271,9 @@ def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 
             "controller": controller}
 
 
+PROGRESS_LINGER_S = 1.0  # s of wall clock a `stop_after_progress` run goes on after the progress
+
+
 def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 120.0,
                                 echo=print, stop_after_progress: float | None = None) -> dict:
     """The paper's task through the whole hardware path with no hand: emulated servos and board
@@ -279,7 +282,8 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
 
     The Diagram sees only what the driver publishes; the emulator's physics is the ground truth
     that judges the run (the task's success test, as `run_trial`'s) and ends it on success, or
-    once the object has come `stop_after_progress` m closer to the goal (a shorter check).
+    `PROGRESS_LINGER_S` after the object has come `stop_after_progress` m closer to the goal (a
+    shorter check; the estimate, reported every 0.5 s, has caught up with a fast slide by then).
     Returns `run_hardware_trial`'s dict plus `success`, `goal_distance_mm` (on the task's
     success axis), `progress_mm` (how much closer to the goal the object came),
     `object_path` [(wall s, x, y)] of the true object, `t_contact` and `late_periods`."""
@@ -291,12 +295,16 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
     wall0 = time.monotonic()
 
     start = np.linalg.norm(np.asarray(scenario.object.initial_xy) - goal)
+    progressed_at = []  # wall time at which the object first came stop_after_progress closer
 
     def reached() -> bool:
         xy = rig.physics.object_pose()[:2]
-        path.append([time.monotonic() - wall0, *xy])
-        if (stop_after_progress is not None
+        now = time.monotonic() - wall0
+        path.append([now, *xy])
+        if (stop_after_progress is not None and not progressed_at
                 and start - np.linalg.norm(xy - goal) >= stop_after_progress):
+            progressed_at.append(now)
+        if progressed_at and now >= progressed_at[0] + PROGRESS_LINGER_S:
             return True
         return goal_errors(xy, goal, scenario.task.success_axis)[0] < scenario.task.success_distance
 
