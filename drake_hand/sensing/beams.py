@@ -79,11 +79,14 @@ class BeamGeometry:
 
     def rays_from_plant(self, plant, plant_context):
         """Beam origins (8,3) and unit directions (8,3) in W, from the plant's kinematics."""
-        return self.poses_from_plant(plant, plant_context)[:2]
+        X = [plant.EvalBodyPoseInWorld(plant_context, plant.get_body(b)) @ X_BS
+             for b, X_BS in zip(self.sensor_bodies, self.X_BS)]
+        return _rays(X)
 
     def target_poses_from_plant(self, plant, plant_context):
         """(R (K,3,3), p (K,3)) of the targets in W, from the plant's kinematics."""
-        return self.poses_from_plant(plant, plant_context)[2:]
+        return _stack([plant.EvalBodyPoseInWorld(plant_context, plant.get_body(b)) @ X_BG
+                       for b, X_BG in zip(self.target_bodies, self.X_BG)])
 
     def body_poses_from_plant(self, plant, plant_context) -> dict:
         """{body index (int): X_WB} for the sensor and target bodies, each read once from the
