@@ -22,6 +22,7 @@ from scipy import stats
 
 from drake_hand.experiments.failures import failure_cause
 
+
 def load_trials(directory, sensing: str) -> dict:
     """{seed: trial result} of one sensing mode in an experiment's trials/ folder."""
     out = {}
@@ -57,25 +58,26 @@ def paired_trials(dir_a, dir_b, sensing: str = "proximity") -> dict:
     seeds = sorted(set(a) & set(b))
 
     def side(runs) -> dict:
-        beams = [v for v in (_beams(runs[k]) for k in seeds) if v is not None]
+        per_seed = {int(k): {"success": bool(runs[k]["success"]),
+                             "avg_pose_error_mm": float(runs[k]["avg_pose_error_mm"]),
+                             "final_goal_distance_mm": runs[k]["final_goal_distance_mm"],
+                             "execution_time_s": runs[k].get("execution_time_s"),
+                             "cause": failure_cause(runs[k]),
+                             "beams_on_object_mean": _beams(runs[k])} for k in seeds}
+        rows = per_seed.values()
+        beams = [r["beams_on_object_mean"] for r in rows if r["beams_on_object_mean"] is not None]
         causes: dict = {}
-        for k in seeds:
-            c = failure_cause(runs[k])
-            causes[c] = causes.get(c, 0) + 1
-        errs = [runs[k]["avg_pose_error_mm"] for k in seeds]
+        for r in rows:
+            causes[r["cause"]] = causes.get(r["cause"], 0) + 1
+        errs = [r["avg_pose_error_mm"] for r in rows]
         return {
-            "successes": int(sum(bool(runs[k]["success"]) for k in seeds)),
+            "successes": int(sum(r["success"] for r in rows)),
             "estimate_lost": int(sum(bool(runs[k].get("estimate_lost")) for k in seeds)),
             "causes": causes,
             "avg_pose_error_mm_mean": float(np.mean(errs)) if errs else None,
             "avg_pose_error_mm_median": float(np.median(errs)) if errs else None,
             "beams_on_object_mean": float(np.mean(beams)) if beams else None,
-            "per_seed": {int(k): {"success": bool(runs[k]["success"]),
-                                  "avg_pose_error_mm": float(runs[k]["avg_pose_error_mm"]),
-                                  "final_goal_distance_mm": runs[k]["final_goal_distance_mm"],
-                                  "execution_time_s": runs[k].get("execution_time_s"),
-                                  "cause": failure_cause(runs[k]),
-                                  "beams_on_object_mean": _beams(runs[k])} for k in seeds},
+            "per_seed": per_seed,
         }
 
     out = {"a": str(dir_a), "b": str(dir_b), "sensing": sensing, "seeds": seeds,
