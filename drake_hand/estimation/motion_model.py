@@ -45,8 +45,9 @@ class ObjectMotionModel:
             still_threshold = 1.5 * 2.0 * np.pi / 2 ** scenario.encoders.bits
         self.still_threshold = float(still_threshold)
         builder = DiagramBuilder()
-        plant, _, h = add_hand_plant(builder, scenario, time_step=self.time_step,
-                                     finger_position_control=True)
+        plant, scene_graph, h = add_hand_plant(builder, scenario, time_step=self.time_step,
+                                               finger_position_control=True)
+        _remove_non_contact_geometry(plant, scene_graph)
         self.diagram = builder.Build()
         self.plant, self.handles = plant, h
         # A simulation workspace: every rollout first resets its time, positions, velocities
@@ -62,7 +63,8 @@ class ObjectMotionModel:
         self._nact = len(act)
         self._finger_slots = np.array([names.index(j.name()) for j in h.joints])
         self._u = np.zeros(2 * self._nact)
-        self._desired.FixValue(self.pc, self._u)
+        # The input's one value object, written in place by every step (see `_rollouts`).
+        self._fixed = self._desired.FixValue(self.pc, self._u)
         self._obj_q = h.object_body.floating_positions_start()
         self.nq = plant.num_positions()
         # Index sets as slices where they are contiguous (cheaper to assign).
@@ -107,7 +109,7 @@ class ObjectMotionModel:
         start = self._object_xytheta(x0)
         self.context.SetTime(0.0)
         pc.SetDiscreteState(x0)
-        fixed = self._desired.FixValue(pc, u[0])
+        fixed = self._fixed
 
         def step(u) -> np.ndarray:  # the next discrete state from the context's, at input u
             fixed.GetMutableData().get_mutable_value().SetFromVector(u)  # invalidates caches
@@ -138,6 +140,16 @@ class ObjectMotionModel:
         if not np.all(np.isfinite(d)):
             return np.zeros(3)
         return d
+
+
+def _remove_non_contact_geometry(plant, scene_graph) -> None:
+    """Removes the geometries without a proximity role (visuals) from `scene_graph` before
+    its first context: the rollouts only query contact, and SceneGraph would otherwise pose
+    every visual at every step. The dynamics are unchanged (same displacements to the bit)."""
+    inspector = scene_graph.model_inspector()
+    for gid in inspector.GetAllGeometryIds():
+        if inspector.GetProximityProperties(gid) is None:
+            scene_graph.RemoveGeometry(plant.get_source_id(), gid)
 
 
 def _as_slice(idx):
