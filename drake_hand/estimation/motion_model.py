@@ -24,6 +24,7 @@ Two details keep it honest and cheap:
 from __future__ import annotations
 
 import numpy as np
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_hand.hand.kinematics import yaw_from_quaternion
@@ -66,23 +67,26 @@ class ObjectMotionModel:
         # The input's one value object, written in place by every step (see `_rollouts`).
         self._fixed = self._desired.FixValue(self.pc, self._u)
         self._obj_q = h.object_body.floating_positions_start()
+        self._object_z = object_pose(scenario, (0.0, 0.0)).translation()[2]  # resting height
         self.nq = plant.num_positions()
         # Index sets as slices where they are contiguous (cheaper to assign).
         self._joint_q = _as_slice([j.position_start() for j in h.joints])
         self._pos_cols = _as_slice(self._finger_slots)
         self._vel_cols = _as_slice(self._nact + self._finger_slots)
         self.nv = plant.num_velocities()
+        self._next = plant.AllocateDiscreteVariables()
 
     def _start_state(self, q6, xytheta) -> np.ndarray:
         """The discrete state (positions, velocities) of a rollout's start: fingers at q6, the
         object at xytheta (upright, on the table), everything else zero and at rest; written
-        as Joint.set_angle and SetFreeBodyPose write it (quaternion w x y z, then position)."""
+        as Joint.set_angle and SetFreeBodyPose write `object_pose` (quaternion w x y z, then
+        position)."""
         x, y, th = (list(xytheta) + [0.0])[:3]
-        X_WO = object_pose(self.scenario, (x, y), th)
         x0 = np.zeros(self.nq + self.nv)
         x0[self._joint_q] = q6
-        x0[self._obj_q: self._obj_q + 4] = X_WO.rotation().ToQuaternion().wxyz()
-        x0[self._obj_q + 4: self._obj_q + 7] = X_WO.translation()
+        o = self._obj_q
+        x0[o: o + 4] = RotationMatrix(RollPitchYaw(0.0, 0.0, th)).ToQuaternion().wxyz()
+        x0[o + 4: o + 7] = (x, y, self._object_z)
         return x0
 
     def _object_xytheta(self, x) -> np.ndarray:
@@ -100,20 +104,21 @@ class ObjectMotionModel:
         n = max(1, int(round(duration / self.time_step)))
         # Desired states: row k = 1..n the action's step k, row 0 the null action's.
         u = np.zeros((n + 1, 2 * self._nact))
-        frac = np.array([k / n for k in range(1, n + 1)])
-        u[1:, self._pos_cols] = q_prev + (q_now - q_prev) * frac[:, None]
-        u[1:, self._vel_cols] = (q_now - q_prev) / (n * self.time_step)
+        dq = q_now - q_prev
+        u[1:, self._pos_cols] = q_prev + dq * (np.arange(1, n + 1) / n)[:, None]
+        u[1:, self._vel_cols] = dq / (n * self.time_step)
         u[0, self._pos_cols] = q_prev
 
         x0 = self._start_state(q_prev, xytheta)
         start = self._object_xytheta(x0)
         self.context.SetTime(0.0)
         pc.SetDiscreteState(x0)
-        fixed = self._fixed
+        fixed, xd = self._fixed, self._next
 
         def step(u) -> np.ndarray:  # the next discrete state from the context's, at input u
             fixed.GetMutableData().get_mutable_value().SetFromVector(u)  # invalidates caches
-            return p.EvalUniquePeriodicDiscreteUpdate(pc).value().copy()  # (a cache view)
+            p.CalcForcedDiscreteVariableUpdate(pc, xd)
+            return xd.value().copy()
 
         plans = [list(range(1, n + 1))] + ([[0] * n] if null else [])
         firsts = [step(u[plan[0]]) for plan in plans]
