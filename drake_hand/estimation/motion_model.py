@@ -35,7 +35,7 @@ __all__ = ["ObjectMotionModel"]
 
 
 class ObjectMotionModel:
-    """Hand + object + table plant stepped directly (EvalUniquePeriodicDiscreteUpdate)."""
+    """Hand + object + table plant stepped directly (CalcForcedDiscreteVariableUpdate)."""
 
     def __init__(self, scenario: Scenario, time_step: float = 0.01,
                  still_threshold: float | None = None, subtract_null_drift: bool = True):
@@ -64,8 +64,7 @@ class ObjectMotionModel:
         self._nact = len(act)
         self._finger_slots = np.array([names.index(j.name()) for j in h.joints])
         self._u = np.zeros(2 * self._nact)
-        # The input's one value object, written in place by every step (see `_rollouts`).
-        self._fixed = self._desired.FixValue(self.pc, self._u)
+        self._desired.FixValue(self.pc, self._u)
         self._obj_q = h.object_body.floating_positions_start()
         self._object_z = object_pose(scenario, (0.0, 0.0)).translation()[2]  # resting height
         self.nq = plant.num_positions()
@@ -113,7 +112,7 @@ class ObjectMotionModel:
         start = self._object_xytheta(x0)
         self.context.SetTime(0.0)
         pc.SetDiscreteState(x0)
-        fixed, xd = self._fixed, self._next
+        fixed, xd = self._desired.FixValue(pc, u[0]), self._next
 
         def step(u) -> np.ndarray:  # the next discrete state from the context's, at input u
             fixed.GetMutableData().get_mutable_value().SetFromVector(u)  # invalidates caches
