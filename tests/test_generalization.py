@@ -9,6 +9,7 @@ from drake_hand.experiments.failures import failure_cause, failure_counts
 from drake_hand.experiments.generalization import (
     GeneralizationRanges, draw_task, load_ranges, make_generalization_jobs)
 from drake_hand.experiments.seeds import parse_seeds
+from drake_hand.hand.hand_sdf import PALM_EDGE_Y
 from drake_hand.scenario import Box, Cylinder, ScenarioError, load_scenario
 
 
@@ -23,6 +24,10 @@ def test_draws_per_seed_within_the_ranges():
         assert r.mass[0] <= s.object.mass <= r.mass[1]
         sx, gx = s.object.initial_xy[0], s.object.goal_xy[0]
         assert sx * gx < 0 and r.start_abs_x[0] <= abs(sx) <= r.start_abs_x[1]
+        half_y = s.object.shape.size[1] / 2 if t["shape"] == "box" else s.object.shape.radius
+        for xy, (lo, hi) in ((s.object.initial_xy, r.start_clearance),
+                             (s.object.goal_xy, r.goal_clearance)):
+            assert lo <= xy[1] - half_y - PALM_EDGE_Y <= hi  # clear of the palm plate
         if isinstance(s.object.shape, Box):
             assert s.estimator.state == "xytheta"
             assert r.box_side[0] <= s.object.shape.size[0] <= r.box_side[1]
@@ -34,6 +39,25 @@ def test_draws_per_seed_within_the_ranges():
         assert lo == pytest.approx(0.8 * s.object.mass) and hi == pytest.approx(1.2 * s.object.mass)
     assert {np.sign(s.object.initial_xy[0]) for s, _ in tasks} == {-1.0, 1.0}
     assert base.object.mass == 0.15  # the base is not changed
+
+
+@pytest.mark.parametrize("seed", [10000, 10001])  # a cylinder and a box
+def test_drawn_start_clearance_is_the_plants_distance_to_the_palm(seed):
+    from pydrake.geometry import Role
+
+    from drake_hand.hand.plant import make_hand_plant
+
+    s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
+    plant, sg, h, diagram = make_hand_plant(s)
+    context = diagram.CreateDefaultContext()
+    query = sg.get_query_output_port().Eval(sg.GetMyContextFromRoot(context))
+    inspector = query.inspector()
+    names = {inspector.GetName(g): g for g in inspector.GetAllGeometryIds(Role.kProximity)}
+    palm = names["hand::palm_collision"]
+    obj = [g for n, g in names.items() if n.startswith("object::")]
+    d = min(query.ComputeSignedDistancePairClosestPoints(palm, g).distance for g in obj)
+    half_y = task["size_m"][1] / 2 if task["shape"] == "box" else task["size_m"][0]
+    assert d == pytest.approx(s.object.initial_xy[1] - half_y - PALM_EDGE_Y, abs=1e-6)
 
 
 def test_jobs_carry_their_own_scenario(tmp_path):

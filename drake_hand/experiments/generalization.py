@@ -2,8 +2,9 @@
 
 Each seed draws (from `np.random.default_rng([seed, GENERALIZATION_STREAM])`) a shape (a box
 with probability `box_fraction`, otherwise a cylinder), its size and mass, a start and a goal
-across the workspace (moving right or, with probability `reverse_fraction`, left), on top of a
-base scenario (default `diagrams/realistic.yaml`, so the world also differs from the models).
+across the workspace, each at a drawn clearance from the palm plate (moving right or, with
+probability `reverse_fraction`, left), on top of a base scenario (default
+`diagrams/realistic.yaml`, so the world also differs from the models).
 A box is tracked in (x, y, theta). The world's object-mass range, when the base has one, is
 rescaled to the drawn mass (the same relative spread). The ranges are `GeneralizationRanges`
 (override with a YAML file of its fields: `drake-hand generalize --ranges FILE`).
@@ -16,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_hand.hand.hand_sdf import PALM_EDGE_Y
 from drake_hand.scenario import Box, Cylinder, Scenario, ScenarioError, validate
 
 GENERALIZATION_STREAM = 0x47454E  # "GEN"
@@ -31,11 +33,14 @@ class GeneralizationRanges:
     height: list[float] = dc.field(default_factory=lambda: [0.12, 0.16])
     mass: list[float] = dc.field(default_factory=lambda: [0.10, 0.25])
     # start and goal |x| (m, the start on one side of the hand's bisecting plane, the goal on
-    # the other) and y (m above the finger bases)
+    # the other) and their clearance from the palm plate (m between the object's side toward
+    # the palm, at yaw 0, and the plate's face: y = PALM_EDGE_Y + clearance + the cylinder's
+    # radius or half the box's side; a drawn y would put large objects inside the plate). From
+    # nearly touching to three times the paper's 5 mm.
     start_abs_x: list[float] = dc.field(default_factory=lambda: [0.03, 0.05])
     goal_abs_x: list[float] = dc.field(default_factory=lambda: [0.03, 0.05])
-    start_y: list[float] = dc.field(default_factory=lambda: [0.04, 0.055])
-    goal_y: list[float] = dc.field(default_factory=lambda: [0.035, 0.055])
+    start_clearance: list[float] = dc.field(default_factory=lambda: [0.002, 0.015])
+    goal_clearance: list[float] = dc.field(default_factory=lambda: [0.002, 0.015])
     reverse_fraction: float = 0.5
 
 
@@ -63,8 +68,9 @@ def draw_task(base: Scenario, ranges: GeneralizationRanges, seed: int) -> tuple[
     is_box = rng.uniform() < ranges.box_fraction
     radius, side, height, mass = (u(ranges.cylinder_radius), u(ranges.box_side),
                                   u(ranges.height), u(ranges.mass))
-    start = [-u(ranges.start_abs_x), u(ranges.start_y)]
-    goal = [u(ranges.goal_abs_x), u(ranges.goal_y)]
+    half_y = side / 2 if is_box else radius  # the object's extent toward the palm at yaw 0
+    start = [-u(ranges.start_abs_x), PALM_EDGE_Y + u(ranges.start_clearance) + half_y]
+    goal = [u(ranges.goal_abs_x), PALM_EDGE_Y + u(ranges.goal_clearance) + half_y]
     if rng.uniform() < ranges.reverse_fraction:
         start[0], goal[0] = -start[0], -goal[0]
     s = copy.deepcopy(base)

@@ -18,6 +18,12 @@ from drake_hand.scenario import FingertipConfig
 b = 0.16; L0 = 0.09; L1 = 0.05; L_TIP = 0.035; zf = 0.07  # noqa: E702
 R_ARC = 0.015
 R_PAD = 0.030
+# m: the palm plate's face toward the object (world y), the line of the proximal joints. The
+# plate is a 20 mm thick box whose far face is this edge (hand_base at y = -0.03, plate centre
+# 0.02 above it).
+PALM_EDGE_Y = 0.0
+PALM_PLATE_THICKNESS = 0.02
+HAND_BASE_Y = -0.03
 
 
 def module_angles_deg(fingertip: FingertipConfig) -> list[float]:
@@ -69,22 +75,22 @@ def hand_sdf(fingertip: FingertipConfig | None = None) -> str:
 <sdf version="1.9">
   <model name="hand">
     <link name="hand_base">
-      <pose>0 -0.03 0.07 0 0 0</pose>
+      <pose>0 {HAND_BASE_Y:.4g} 0.07 0 0 0</pose>
       <inertial><mass>1.0</mass><inertia><ixx>1e-3</ixx><iyy>1e-3</iyy><izz>1e-3</izz><ixy>0</ixy><ixz>0</ixz><iyz>0</iyz></inertia></inertial>
       <visual name="palm">
         <geometry><box><size>0.40 0.04 0.03</size></box></geometry>
         <material><diffuse>0.35 0.35 0.38 1</diffuse></material>
       </visual>
       <visual name="palm_plate">
-        <pose>0 0.02 0 0 0 0</pose>
-        <geometry><box><size>0.28 0.02 0.03</size></box></geometry>
+        <pose>0 {PALM_EDGE_Y - HAND_BASE_Y - PALM_PLATE_THICKNESS / 2:.4g} 0 0 0 0</pose>
+        <geometry><box><size>0.28 {PALM_PLATE_THICKNESS:.4g} 0.03</size></box></geometry>
         <material><diffuse>0.45 0.45 0.48 1</diffuse></material>
       </visual>
       <!-- The palm between the finger bases (its edge is the line y = 0 of the proximal joints),
            a smooth plate: the object rests against it when the fingertips press it down. -->
       <collision name="palm_collision">
-        <pose>0 0.02 0 0 0 0</pose>
-        <geometry><box><size>0.28 0.02 0.03</size></box></geometry>
+        <pose>0 {PALM_EDGE_Y - HAND_BASE_Y - PALM_PLATE_THICKNESS / 2:.4g} 0 0 0 0</pose>
+        <geometry><box><size>0.28 {PALM_PLATE_THICKNESS:.4g} 0.03</size></box></geometry>
         <drake:proximity_properties><drake:mu_dynamic>0.1</drake:mu_dynamic><drake:mu_static>0.1</drake:mu_static></drake:proximity_properties>
       </collision>
     </link>
