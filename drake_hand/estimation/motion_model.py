@@ -19,6 +19,15 @@ Two details keep it honest and cheap:
     penetrating), so the object drifts even under a null action. `subtract_null_drift=True`
     (default) also simulates the null action (q_prev held) and subtracts its drift, so only the
     action's effect is propagated. Costs a second rollout when the hand moves.
+
+Where the time goes (issue 14, measured at 1000 particles on the 2-core machine): a call that
+simulates is 2 rollouts x 3 steps of 10 ms (30 Hz updates), about 1.2 ms inside the filter's
+step; nine tenths of it is Drake's discrete update (SAP: its model and context built per
+solve, the contact problem, the Newton iterations and their allocations), the Python around it
+about a tenth. Dropping the plant's visuals leaves the displacements unchanged to the bit;
+fixing the two idle spools (no tendons in this plant) changes them in the last bit, and
+coarser steps or a single rollout change them outright, so neither is done (measured options:
+docs/pending/README-issue14-pf-step.md).
 """
 
 from __future__ import annotations
