@@ -24,10 +24,11 @@ Where the time goes (issue 14, measured at 1000 particles on the 2-core machine)
 simulates is 2 rollouts x 3 steps of 10 ms (30 Hz updates), about 1.2 ms inside the filter's
 step; nine tenths of it is Drake's discrete update (SAP: its model and context built per
 solve, the contact problem, the Newton iterations and their allocations), the Python around it
-about a tenth. Dropping the plant's visuals leaves the displacements unchanged to the bit;
-fixing the two idle spools (no tendons in this plant) changes them in the last bit, and
-coarser steps or a single rollout change them outright, so neither is done (measured options:
-docs/pending/README-issue14-pf-step.md).
+about a tenth. The plant keeps only its contact geometry (the visuals were posed at every
+step) and its two idle spools are locked (no tendons in this plant): the first leaves the
+displacements unchanged to the bit, the second changes them only by rounding. Coarser steps or
+a single rollout would change them outright, so neither is done (the measured options: README,
+"What falls short").
 """
 
 from __future__ import annotations
@@ -64,6 +65,11 @@ class ObjectMotionModel:
         # and input (`_start`), so no value carries from one call to the next.
         self.context = self.diagram.CreateDefaultContext()
         self.pc = plant.GetMyMutableContextFromRoot(self.context)
+        # This plant has no tendons, so the spools carry nothing: locked, SAP leaves their two
+        # velocities out of every solve (0.85-0.9x of a step; the object's motion is the same to
+        # rounding, about 1e-16 m).
+        for spool in h.motors:
+            spool.Lock(self.pc)
         self._desired = plant.get_desired_state_input_port(h.hand)
         # Desired-state layout of the hand instance: actuators in JointActuatorIndex order
         # (the two spools first, then the six finger position actuators), positions then
