@@ -3,11 +3,19 @@ BatchEval process; the paper's selection rule and the counts it implies."""
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from drake_hand.control.mppi import HybridMPPI, MPPIParams, trajectory_cost
-from drake_hand.control.rollout import RolloutEngine
+from drake_hand.control.rollout import (
+    ALLOCATOR_ENV,
+    RolloutEngine,
+    helper_environment,
+    mimalloc_library,
+)
 from drake_hand.experiments.wiring import mid_task_state
 
 
@@ -27,20 +35,42 @@ def test_processes_and_direct_stepping_match_batch_eval(start_and_actions):
     s, start, idx, acts = start_and_actions
     batch = RolloutEngine(s, processes=1, workers=2)
     direct = RolloutEngine(s, processes=1, workers=1)
-    split = RolloutEngine(s, processes=2, workers=1)
+    split = RolloutEngine(s, processes=2, workers=1)  # two helpers, this process waits
+    beside = RolloutEngine(s, processes=2, workers=1, local=True, allocator="system")
     try:
         ref = batch.run(batch.start_state(*start), idx, acts)
-        for engine in (direct, split):
+        for engine in (direct, split, beside):
             miss, xy = engine.run(engine.start_state(*start), idx, acts)
             np.testing.assert_array_equal(miss, ref[0])
             np.testing.assert_allclose(xy, ref[1], rtol=0, atol=1e-12)
+        # the helpers' allocator changes nothing: bitwise the rollouts of this process
+        want = direct.run(direct.start_state(*start), idx, acts)
+        got = split.run(split.start_state(*start), idx, acts)
+        np.testing.assert_array_equal(got[1], want[1])
+        np.testing.assert_array_equal(got[0], want[0])
         # the pushes move the object: the comparison is not between resting states
         assert np.abs(ref[1][:, -1] - start[2][:2]).max() > 1e-3
-        assert split._helpers is not None
+        assert split._helpers is not None and len(split._helpers._procs) == 2
+        assert beside._helpers is not None and len(beside._helpers._procs) == 1
         procs = list(split._helpers._procs)
+        if mimalloc_library() is not None:
+            assert split.allocator == "mimalloc" and beside.allocator == "system"
+            for proc in procs:  # preloaded in each helper, not in this process
+                assert "libmimalloc" in Path(f"/proc/{proc.pid}/maps").read_text()
+            assert "libmimalloc" not in Path("/proc/self/maps").read_text()
     finally:
         split.close()
-    assert all(p.poll() is not None for p in procs)  # close() stopped the helper
+        beside.close()
+    assert all(p.poll() is not None for p in procs)  # close() stopped the helpers
+
+
+def test_helper_allocator_is_checked(monkeypatch):
+    monkeypatch.setenv(ALLOCATOR_ENV, "jemalloc")
+    with pytest.raises(ValueError, match=ALLOCATOR_ENV):
+        helper_environment()
+    monkeypatch.setenv(ALLOCATOR_ENV, "system")
+    env, used = helper_environment()
+    assert used == "system" and env.get("LD_PRELOAD") == os.environ.get("LD_PRELOAD")
 
 
 def _toy_rollout(calls):

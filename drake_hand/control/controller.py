@@ -183,8 +183,10 @@ class HybridMPPIController(LeafSystem):
                              f"got {c.latency!r}")
         self._decisions = decisions
         self._period = 1.0 / c.rate_hz
-        self._rollouts = rollouts or RolloutEngine(scenario, workers=workers,
-                                                   local=decisions == "inline")
+        # Inline decisions use the engine's default split (helpers only, unless there is one
+        # process); background decisions never roll out in this process (the GIL).
+        self._rollouts = rollouts or RolloutEngine(
+            scenario, workers=workers, local=None if decisions == "inline" else False)
         self._worker = (ThreadPoolExecutor(max_workers=1, thread_name_prefix="mppi")
                         if decisions != "inline" else None)
         self._delayed = c.latency == "next_period"

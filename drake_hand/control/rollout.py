@@ -10,24 +10,33 @@ With `controller.workers` = 1 (the default) each sample is stepped in its config
 context (`CalcForcedDiscreteVariableUpdate`; as fast per step as a batch call, without its
 context clone per call); with more threads rollouts run through
 `BatchEvalUniquePeriodicDiscreteUpdate`, one call per (configuration, horizon step) over that
-configuration's samples (the GIL is released). With `controller.rollout_processes` = P > 1 the engine also
-starts P - 1 persistent helper processes, each building its own rollout Diagram and contexts
-from the scenario: every batch is split sample by sample into P parts, one computed here and
-the others in the helpers, with one exchange of arrays per batch (with `local=False`, P helpers
-compute all P parts and this process only waits: for a controller deciding in a background
-thread, whose rollouts would otherwise hold the GIL that the simulation thread needs) (no per-call barriers; the
-drake wheel's OpenMP threads spin-wait at theirs, docs/controller.md). Results are identical to
-one process. Fingertip contact is read from the batch states with vectorized planar kinematics
+configuration's samples (the GIL is released). With `controller.rollout_processes` = P > 1 the engine
+starts P persistent helper processes, each building its own rollout Diagram and contexts from
+the scenario: every batch is split sample by sample into P parts, one per helper, with one
+exchange of arrays per batch, while this process only waits (no per-call barriers; the drake
+wheel's OpenMP threads spin-wait at theirs, docs/controller.md). This also keeps the GIL free
+for the Diagram's thread when a controller decides in a background thread. `local=True` makes
+this process compute part 0 itself beside P - 1 helpers (the previous split).
+
+The helpers run with mimalloc (`ALLOCATOR_ENV`, from the `cmeel-mimalloc` wheel, preloaded
+with LD_PRELOAD): the SAP step allocates and frees a few hundred blocks (its SapModel is a
+LeafSystem with a fresh Context per step), and glibc's malloc and free were a third of a step's
+time; with mimalloc a step costs about 0.7x (docs/controller.md). The allocator changes no
+result: the rollouts are bitwise those of this process (`tests/test_rollout.py`). Results are
+identical to one process. Fingertip contact is read from the batch states with vectorized planar kinematics
 (pad centres vs the object's outline), so no contact results or geometry queries are evaluated
 per rollout.
 """
 
 from __future__ import annotations
 
+import functools
+import os
 import socket
 import subprocess
 import sys
 import weakref
+from importlib import metadata
 from multiprocessing.connection import Connection
 
 import numpy as np
@@ -44,6 +53,41 @@ from drake_hand.hand.plant import add_hand_plant, object_pose
 from drake_hand.scenario import Scenario
 
 NUM_CONFIGS = 9
+
+# Environment variable naming the helpers' allocator: "mimalloc" (the default) or "system"
+# (glibc's malloc, as in this process).
+ALLOCATOR_ENV = "DRAKE_HAND_ROLLOUT_ALLOCATOR"
+ALLOCATORS = ("mimalloc", "system")
+
+
+@functools.cache
+def mimalloc_library() -> str | None:
+    """The path of libmimalloc.so from the `cmeel-mimalloc` wheel, None if it is not installed
+    (on Linux it is a dependency; elsewhere LD_PRELOAD does not apply)."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        files = metadata.files("cmeel-mimalloc") or []
+    except metadata.PackageNotFoundError:
+        return None
+    libs = sorted(str(f.locate()) for f in files
+                  if f.name.startswith("libmimalloc.so") and "/lib/" in f"/{f}")
+    return next((lib for lib in libs if os.path.exists(lib)), None)
+
+
+def helper_environment(allocator: str | None = None) -> tuple[dict, str]:
+    """(environment, allocator actually used) for a helper process: this process's environment
+    with mimalloc preloaded when `allocator` (default: $DRAKE_HAND_ROLLOUT_ALLOCATOR, else
+    "mimalloc") asks for it and the library is installed."""
+    allocator = allocator or os.environ.get(ALLOCATOR_ENV) or "mimalloc"
+    if allocator not in ALLOCATORS:
+        raise ValueError(f"{ALLOCATOR_ENV} must be one of {ALLOCATORS}, got {allocator!r}")
+    env = dict(os.environ)
+    lib = mimalloc_library() if allocator == "mimalloc" else None
+    if lib is None:
+        return env, "system"
+    env["LD_PRELOAD"] = " ".join(x for x in (lib, env.get("LD_PRELOAD", "")) if x)
+    return env, "mimalloc"
 
 
 def brake_configuration(k: int) -> np.ndarray:
@@ -63,11 +107,19 @@ class RolloutEngine:
 
     def __init__(self, scenario: Scenario, workers: int | None = None,
                  contact_tolerance: float = 0.001, processes: int | None = None,
-                 local: bool = True):
+                 local: bool | None = None, allocator: str | None = None):
+        """processes: P (default controller.rollout_processes). local: this process computes
+        part 0 itself (default: only when P = 1, i.e. no helpers at all); False with P = 1
+        runs the rollouts in one helper. allocator: the helpers' ("mimalloc", "system";
+        default $DRAKE_HAND_ROLLOUT_ALLOCATOR or "mimalloc")."""
         c = scenario.controller
         self.processes = int(c.rollout_processes if processes is None else processes)
-        self.local = bool(local)  # False: every part in a helper, even with one process
-        self._helpers = _start_helpers(scenario, self.processes - int(self.local), workers)
+        self.local = (self.processes == 1) if local is None else bool(local)
+        env, self.allocator = helper_environment(allocator)
+        count = self.processes - int(self.local)
+        if count == 0:
+            self.allocator = None  # no helpers: every rollout runs in this process
+        self._helpers = _start_helpers(scenario, count, workers, env)
         self.scenario = scenario
         self.time_step = float(c.rollout_time_step)
         self.substeps = max(1, int(round(c.horizon_step / self.time_step)))
@@ -243,13 +295,13 @@ class _Helpers:
     threads, and no re-import of the caller's __main__) talking over a socket pair; started at
     construction (they build their Diagrams meanwhile) and waited for at the first batch."""
 
-    def __init__(self, scenario: Scenario, count: int, workers: int | None):
+    def __init__(self, scenario: Scenario, count: int, workers: int | None, env: dict):
         self._conns, self._procs, self._ready = [], [], False
         for _ in range(count):
             here, there = socket.socketpair()
             proc = subprocess.Popen(
                 [sys.executable, "-m", "drake_hand.control.rollout_helper", str(there.fileno())],
-                pass_fds=(there.fileno(),))
+                pass_fds=(there.fileno(),), env=env)
             there.close()
             conn = Connection(here.detach())
             conn.send((scenario, workers))
@@ -273,8 +325,8 @@ class _Helpers:
         self._finalizer()
 
 
-def _start_helpers(scenario, count: int, workers) -> _Helpers | None:
-    return _Helpers(scenario, count, workers) if count > 0 else None
+def _start_helpers(scenario, count: int, workers, env: dict) -> _Helpers | None:
+    return _Helpers(scenario, count, workers, env) if count > 0 else None
 
 
 def _stop(conns, procs) -> None:

@@ -144,6 +144,7 @@ def bench_pf(scenario, particles: int = 1000, steps: int = 300, echo=print) -> d
 FIDELITY_ACTIONS = ((0, (0.1, -0.05)), (0, (0.15, 0.0)), (4, (0.1, 0.0)), (4, (0.0, 0.1)),
                     (8, (-0.05, 0.1)), (2, (0.1, 0.1)), (6, (0.05, -0.1)), (1, (-0.1, -0.1)))
 START_XS = (-0.03, 0.0, 0.03)  # m, object x of the mid-task start grasps (y = 45 mm)
+PREVIOUS_SPLIT = "previous_split"  # bench_mppi's variant: the split of rollouts before mimalloc
 # The wedged object (docs/hand_design.md, "Servo current and the estimator's motion model": at
 # 0.15 A a push near the stall position that friction holds; the rollouts predicted 8 mm where
 # the station moved 0.1 mm). The original state was not kept; this is a reconstruction: at
@@ -234,6 +235,8 @@ def _design_info(scenario, engine) -> dict:
             "rollout_object_base": c.rollout_object_base,
             "rollout_contact_approximation": c.rollout_contact_approximation,
             "rollout_processes": engine.processes, "workers": engine.workers,
+            "rollouts_in_controller_process": engine.local,
+            "helper_allocator": engine.allocator,
             "selection": c.selection,
             "rollouts_per_decision": MPPIParams.from_scenario(scenario).rollouts_per_decision}
 
@@ -241,9 +244,9 @@ def _design_info(scenario, engine) -> dict:
 class _Timer:
     """One design's controller and a context per start state, for interleaved decisions."""
 
-    def __init__(self, scenario, starts):
+    def __init__(self, scenario, starts, **engine_options):
         self.scenario = scenario
-        self.engine = RolloutEngine(scenario)
+        self.engine = RolloutEngine(scenario, **engine_options)
         self.ctrl = HybridMPPIController(scenario, rollouts=self.engine, skip_approach=True)
         self.contexts = []
         for q, m, obj in starts:
@@ -270,7 +273,9 @@ def bench_mppi(scenario, repeats: int = 5, start_xs=START_XS, fidelity: bool = T
     (`baseline_scenario`), interleaved decision by decision: `repeats` rounds over the
     mid-task start grasps at x in `start_xs` (each design's controller keeps its warm start per
     start, as in a trial), after one untimed warm-up decision each. `extra` maps names to
-    further scenarios timed in the same rounds (variants to compare). Fidelity: rollout vs
+    further scenarios timed in the same rounds (variants to compare); with more than one rollout
+    process the scenario's design is also timed with the previous split of its rollouts
+    (`PREVIOUS_SPLIT`: part 0 in this process beside one helper, glibc's malloc). Fidelity: rollout vs
     station object displacement for `FIDELITY_ACTIONS` from each start (period 0.2 s and the
     design's lookahead) and for the wedged case (`WEDGED`, reported apart). Returns the dict
     written as JSON; timings are wall clock on a possibly shared machine, so the ratio
@@ -279,7 +284,13 @@ def bench_mppi(scenario, repeats: int = 5, start_xs=START_XS, fidelity: bool = T
     starts = [mid_task_state(scenario, xy=(x, scenario.object.initial_xy[1])) for x in start_xs]
     designs = {"new": scenario, "baseline": baseline_scenario(scenario)}
     designs.update(extra or {})
-    timers = {name: _Timer(s, starts) for name, s in designs.items()}
+    options = {name: {} for name in designs}
+    if scenario.controller.rollout_processes > 1:
+        # The same design with the previous split: part 0 in this process beside one helper,
+        # glibc's malloc everywhere (the rollouts are the same; only the time differs).
+        designs[PREVIOUS_SPLIT] = scenario
+        options[PREVIOUS_SPLIT] = {"local": True, "allocator": "system"}
+    timers = {name: _Timer(s, starts, **options[name]) for name, s in designs.items()}
     for t in timers.values():
         t.decide(0, record=False)  # helper processes start, caches fill
     for r in range(repeats):
