@@ -54,23 +54,36 @@ def test_processes_and_direct_stepping_match_batch_eval(start_and_actions):
         assert beside._helpers is not None and len(beside._helpers._procs) == 1
         procs = list(split._helpers._procs)
         if mimalloc_library() is not None:
-            assert split.allocator == "mimalloc" and beside.allocator == "system"
-            for proc in procs:  # preloaded in each helper, not in this process
+            assert split.allocator == "mimalloc"
+            for proc in procs:  # preloaded in each helper
                 assert "libmimalloc" in Path(f"/proc/{proc.pid}/maps").read_text()
-            assert "libmimalloc" not in Path("/proc/self/maps").read_text()
+            if "libmimalloc" not in os.environ.get("LD_PRELOAD", ""):
+                assert beside.allocator == "system"
+                assert "libmimalloc" not in Path("/proc/self/maps").read_text()
     finally:
         split.close()
         beside.close()
     assert all(p.poll() is not None for p in procs)  # close() stopped the helpers
 
 
-def test_helper_allocator_is_checked(monkeypatch):
+def test_helper_allocator_is_checked_and_preloaded_once(monkeypatch):
     monkeypatch.setenv(ALLOCATOR_ENV, "jemalloc")
     with pytest.raises(ValueError, match=ALLOCATOR_ENV):
         helper_environment()
+    monkeypatch.delenv("LD_PRELOAD", raising=False)
     monkeypatch.setenv(ALLOCATOR_ENV, "system")
     env, used = helper_environment()
-    assert used == "system" and env.get("LD_PRELOAD") == os.environ.get("LD_PRELOAD")
+    assert used == "system" and "LD_PRELOAD" not in env
+    lib = mimalloc_library()
+    if lib is None:
+        pytest.skip("cmeel-mimalloc is not installed")
+    env, used = helper_environment("mimalloc")
+    assert used == "mimalloc" and env["LD_PRELOAD"] == lib
+    # a process that already runs with mimalloc passes its LD_PRELOAD on unchanged (a second
+    # copy of the library in one process crashes it)
+    monkeypatch.setenv("LD_PRELOAD", lib)
+    env, used = helper_environment("mimalloc")
+    assert used == "mimalloc" and env["LD_PRELOAD"] == lib
 
 
 def _toy_rollout(calls):
