@@ -319,7 +319,9 @@ def bench_mppi(scenario, repeats: int = 5, start_xs=START_XS, fidelity: bool = T
                 **_design_info(t.scenario, t.engine),
                 "decision_ms_median": float(np.median(t.ms)),
                 "decision_ms_p95": float(np.percentile(t.ms, 95)),
-                "ratio_to_new": float(np.median(t.ms) / np.median(new.ms))}
+                "ratio_to_new": float(np.median(t.ms) / np.median(new.ms)),
+                "ratio_to_new_per_round_median": float(np.median(np.asarray(t.ms)
+                                                                 / np.asarray(new.ms)))}
     for t in timers.values():
         t.engine.close()
     echo(f"decisions: new {res['decision_ms_median']:.0f} ms median, "
