@@ -86,6 +86,21 @@ def test_helper_allocator_is_checked_and_preloaded_once(monkeypatch):
     assert used == "mimalloc" and env["LD_PRELOAD"] == lib
 
 
+def test_a_helper_that_dies_at_start_is_reported(start_and_actions, monkeypatch):
+    import drake_hand.control.rollout as rollout
+
+    s = start_and_actions[0]
+    env = dict(os.environ, LD_PRELOAD="/nonexistent/libmimalloc.so.3")
+    monkeypatch.setattr(rollout, "helper_environment", lambda allocator=None: (env, "mimalloc"))
+    monkeypatch.setattr(rollout.sys, "executable", "/bin/false")  # exits at once
+    engine = RolloutEngine(s, processes=1, local=False)
+    try:
+        with pytest.raises(RuntimeError, match=f"failed to start.*{ALLOCATOR_ENV}=system"):
+            engine.run(np.zeros(3), np.arange(2), np.zeros((2, 10, 2)))
+    finally:
+        engine.close()
+
+
 def _toy_rollout(calls):
     gain = np.linspace(0.002, 0.01, 9)
 

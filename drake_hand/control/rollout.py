@@ -303,6 +303,7 @@ class _Helpers:
 
     def __init__(self, scenario: Scenario, count: int, workers: int | None, env: dict):
         self._conns, self._procs, self._ready = [], [], False
+        self._preload = env.get("LD_PRELOAD", "")
         for _ in range(count):
             here, there = socket.socketpair()
             proc = subprocess.Popen(
@@ -320,10 +321,13 @@ class _Helpers:
             for conn in self._conns:
                 try:
                     msg = conn.recv()
-                except EOFError:
-                    msg = EOFError("the helper process exited")
+                except (EOFError, OSError) as e:  # it exited (or crashed) before answering
+                    msg = e
                 if isinstance(msg, BaseException):
-                    raise RuntimeError(f"rollout helper process failed to start: {msg!r}")
+                    hint = (f" (it ran with LD_PRELOAD={self._preload}; {ALLOCATOR_ENV}=system "
+                            f"starts it with the system allocator)"
+                            if "libmimalloc" in self._preload else "")
+                    raise RuntimeError(f"rollout helper process failed to start: {msg!r}{hint}")
             self._ready = True
         return self._conns
 
