@@ -322,7 +322,7 @@ class _Helpers:
                 try:
                     msg = conn.recv()
                 except (EOFError, OSError) as e:  # it exited (or crashed) before answering
-                    msg = e
+                    msg = EOFError(f"the helper process exited ({e!r})")
                 if isinstance(msg, BaseException):
                     hint = (f" (it ran with LD_PRELOAD={self._preload}; {ALLOCATOR_ENV}=system "
                             f"starts it with the system allocator)"
