@@ -19,11 +19,21 @@ Two details keep it honest and cheap:
     penetrating), so the object drifts even under a null action. `subtract_null_drift=True`
     (default) also simulates the null action (q_prev held) and subtracts its drift, so only the
     action's effect is propagated. Costs a second rollout when the hand moves.
+
+Where the time goes (issue 14, measured at 1000 particles on the 2-core machine): a call that
+simulates is 2 rollouts x 3 steps of 10 ms (30 Hz updates), about 1.2 ms inside the filter's
+step; nine tenths of it is Drake's discrete update (SAP: its model and context built per
+solve, the contact problem, the Newton iterations and their allocations), the Python around it
+about a tenth. Dropping the plant's visuals leaves the displacements unchanged to the bit;
+fixing the two idle spools (no tendons in this plant) changes them in the last bit, and
+coarser steps or a single rollout change them outright, so neither is done (measured options:
+docs/pending/README-issue14-pf-step.md).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_hand.hand.kinematics import yaw_from_quaternion
@@ -34,7 +44,7 @@ __all__ = ["ObjectMotionModel"]
 
 
 class ObjectMotionModel:
-    """Hand + object + table plant stepped directly (EvalUniquePeriodicDiscreteUpdate)."""
+    """Hand + object + table plant stepped directly (CalcForcedDiscreteVariableUpdate)."""
 
     def __init__(self, scenario: Scenario, time_step: float = 0.01,
                  still_threshold: float | None = None, subtract_null_drift: bool = True):
@@ -45,8 +55,9 @@ class ObjectMotionModel:
             still_threshold = 1.5 * 2.0 * np.pi / 2 ** scenario.encoders.bits
         self.still_threshold = float(still_threshold)
         builder = DiagramBuilder()
-        plant, _, h = add_hand_plant(builder, scenario, time_step=self.time_step,
-                                     finger_position_control=True)
+        plant, scene_graph, h = add_hand_plant(builder, scenario, time_step=self.time_step,
+                                               finger_position_control=True)
+        _remove_non_contact_geometry(plant, scene_graph)
         self.diagram = builder.Build()
         self.plant, self.handles = plant, h
         # A simulation workspace: every rollout first resets its time, positions, velocities
@@ -64,23 +75,26 @@ class ObjectMotionModel:
         self._u = np.zeros(2 * self._nact)
         self._desired.FixValue(self.pc, self._u)
         self._obj_q = h.object_body.floating_positions_start()
+        self._object_z = object_pose(scenario, (0.0, 0.0)).translation()[2]  # resting height
         self.nq = plant.num_positions()
         # Index sets as slices where they are contiguous (cheaper to assign).
         self._joint_q = _as_slice([j.position_start() for j in h.joints])
         self._pos_cols = _as_slice(self._finger_slots)
         self._vel_cols = _as_slice(self._nact + self._finger_slots)
         self.nv = plant.num_velocities()
+        self._next = plant.AllocateDiscreteVariables()
 
     def _start_state(self, q6, xytheta) -> np.ndarray:
         """The discrete state (positions, velocities) of a rollout's start: fingers at q6, the
         object at xytheta (upright, on the table), everything else zero and at rest; written
-        as Joint.set_angle and SetFreeBodyPose write it (quaternion w x y z, then position)."""
+        as Joint.set_angle and SetFreeBodyPose write `object_pose` (quaternion w x y z, then
+        position)."""
         x, y, th = (list(xytheta) + [0.0])[:3]
-        X_WO = object_pose(self.scenario, (x, y), th)
         x0 = np.zeros(self.nq + self.nv)
         x0[self._joint_q] = q6
-        x0[self._obj_q: self._obj_q + 4] = X_WO.rotation().ToQuaternion().wxyz()
-        x0[self._obj_q + 4: self._obj_q + 7] = X_WO.translation()
+        o = self._obj_q
+        x0[o: o + 4] = RotationMatrix(RollPitchYaw(0.0, 0.0, th)).ToQuaternion().wxyz()
+        x0[o + 4: o + 7] = (x, y, self._object_z)
         return x0
 
     def _object_xytheta(self, x) -> np.ndarray:
@@ -98,20 +112,21 @@ class ObjectMotionModel:
         n = max(1, int(round(duration / self.time_step)))
         # Desired states: row k = 1..n the action's step k, row 0 the null action's.
         u = np.zeros((n + 1, 2 * self._nact))
-        frac = np.array([k / n for k in range(1, n + 1)])
-        u[1:, self._pos_cols] = q_prev + (q_now - q_prev) * frac[:, None]
-        u[1:, self._vel_cols] = (q_now - q_prev) / (n * self.time_step)
+        dq = q_now - q_prev
+        u[1:, self._pos_cols] = q_prev + dq * (np.arange(1, n + 1) / n)[:, None]
+        u[1:, self._vel_cols] = dq / (n * self.time_step)
         u[0, self._pos_cols] = q_prev
 
         x0 = self._start_state(q_prev, xytheta)
         start = self._object_xytheta(x0)
         self.context.SetTime(0.0)
         pc.SetDiscreteState(x0)
-        fixed = self._desired.FixValue(pc, u[0])
+        fixed, xd = self._desired.FixValue(pc, u[0]), self._next
 
         def step(u) -> np.ndarray:  # the next discrete state from the context's, at input u
             fixed.GetMutableData().get_mutable_value().SetFromVector(u)  # invalidates caches
-            return p.EvalUniquePeriodicDiscreteUpdate(pc).value().copy()  # (a cache view)
+            p.CalcForcedDiscreteVariableUpdate(pc, xd)
+            return xd.value().copy()
 
         plans = [list(range(1, n + 1))] + ([[0] * n] if null else [])
         firsts = [step(u[plan[0]]) for plan in plans]
@@ -138,6 +153,16 @@ class ObjectMotionModel:
         if not np.all(np.isfinite(d)):
             return np.zeros(3)
         return d
+
+
+def _remove_non_contact_geometry(plant, scene_graph) -> None:
+    """Removes the geometries without a proximity role (visuals) from `scene_graph` before
+    its first context: the rollouts only query contact, and SceneGraph would otherwise pose
+    every visual at every step. The dynamics are unchanged (same displacements to the bit)."""
+    inspector = scene_graph.model_inspector()
+    for gid in inspector.GetAllGeometryIds():
+        if inspector.GetProximityProperties(gid) is None:
+            scene_graph.RemoveGeometry(plant.get_source_id(), gid)
 
 
 def _as_slice(idx):
