@@ -311,7 +311,10 @@ class _Helpers:
                 pass_fds=(there.fileno(),), env=env)
             there.close()
             conn = Connection(here.detach())
-            conn.send((scenario, workers))
+            try:
+                conn.send((scenario, workers))
+            except OSError:  # it exited already; connections() reports it at the first batch
+                pass
             self._conns.append(conn)
             self._procs.append(proc)
         self._finalizer = weakref.finalize(self, _stop, self._conns, self._procs)
