@@ -18,11 +18,10 @@ wheel's OpenMP threads spin-wait at theirs, docs/controller.md). This also keeps
 for the Diagram's thread when a controller decides in a background thread. `local=True` makes
 this process compute part 0 itself beside P - 1 helpers (the previous split).
 
-The helpers run with mimalloc (from the `cmeel-mimalloc` wheel, preloaded with LD_PRELOAD;
-`ALLOCATOR_ENV` = "system" turns it off): the SAP step allocates and frees many small blocks
-(its SapModel is a LeafSystem with a fresh Context per step), and glibc's malloc and free were a
-third of a step's time; with mimalloc a step costs about 0.7x (docs/controller.md). The
-allocator changes no result: the rollouts are bitwise those of this process
+The helpers run with mimalloc (`drake_hand.allocator`; `ALLOCATOR_ENV` = "system" turns it
+off): the SAP step allocates and frees many small blocks (its SapModel is a LeafSystem with a
+fresh Context per step), and glibc's malloc and free were a third of a step's time; with
+mimalloc a step costs about 0.7x (docs/controller.md). The allocator changes no result: the rollouts are bitwise those of this process
 (`tests/test_rollout.py`), and results are identical to one process. Fingertip contact is read
 from the batch states with vectorized planar kinematics (pad centres vs the object's outline),
 so no contact results or geometry queries are evaluated per rollout.
@@ -30,13 +29,10 @@ so no contact results or geometry queries are evaluated per rollout.
 
 from __future__ import annotations
 
-import functools
-import os
 import socket
 import subprocess
 import sys
 import weakref
-from importlib import metadata
 from multiprocessing.connection import Connection
 
 import numpy as np
@@ -44,6 +40,7 @@ from pydrake.common import Parallelism
 from pydrake.systems.analysis import BatchEvalUniquePeriodicDiscreteUpdate
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_hand.allocator import ALLOCATOR_ENV, helper_environment, mimalloc_library  # noqa: F401
 from drake_hand.hand.kinematics import (
     PlanarHandKinematics,
     pad_gaps,
@@ -53,48 +50,6 @@ from drake_hand.hand.plant import add_hand_plant, object_pose
 from drake_hand.scenario import Scenario
 
 NUM_CONFIGS = 9
-
-# Environment variable naming the helpers' allocator: "mimalloc" (the default) or "system"
-# (glibc's malloc, as in this process).
-ALLOCATOR_ENV = "DRAKE_HAND_ROLLOUT_ALLOCATOR"
-ALLOCATORS = ("mimalloc", "system")
-
-
-@functools.cache
-def mimalloc_library() -> str | None:
-    """The path of libmimalloc.so.N (its soname) from the `cmeel-mimalloc` wheel, None if it
-    is not installed (it is a dependency on Linux; elsewhere LD_PRELOAD does not apply). The
-    wheel ships libmimalloc.so and .so.N as separate copies: preloading both would start two
-    allocators in one process (it crashes), so exactly one is named."""
-    if not sys.platform.startswith("linux"):
-        return None
-    try:
-        files = metadata.files("cmeel-mimalloc") or []
-    except metadata.PackageNotFoundError:
-        return None
-    libs = [str(f.locate()) for f in files if f.name.startswith("libmimalloc.so.")]
-    libs = sorted((lib for lib in libs if os.path.exists(lib)), key=len)
-    return libs[0] if libs else None
-
-
-def helper_environment(allocator: str | None = None) -> tuple[dict, str]:
-    """(environment, allocator used) for a helper process: this process's environment with
-    mimalloc preloaded when `allocator` (default: $DRAKE_HAND_ROLLOUT_ALLOCATOR, else
-    "mimalloc") asks for it and the library is installed. An LD_PRELOAD that already names a
-    mimalloc (this process runs with it) is passed on as it is."""
-    allocator = allocator or os.environ.get(ALLOCATOR_ENV) or "mimalloc"
-    if allocator not in ALLOCATORS:
-        raise ValueError(f"{ALLOCATOR_ENV} must be one of {ALLOCATORS}, got {allocator!r}")
-    env = dict(os.environ)
-    preload = env.get("LD_PRELOAD", "")
-    if "libmimalloc" in preload:
-        return env, "mimalloc"  # inherited: "system" cannot undo it
-    lib = mimalloc_library() if allocator == "mimalloc" else None
-    if lib is None:
-        return env, "system"
-    env["LD_PRELOAD"] = f"{lib} {preload}".strip()
-    return env, "mimalloc"
-
 
 def brake_configuration(k: int) -> np.ndarray:
     """Brakes (6, 1 = engaged) of configuration k in 0..8: joint k // 3 of the left finger and
@@ -117,7 +72,7 @@ class RolloutEngine:
         """processes: P (default controller.rollout_processes). local: this process computes
         part 0 itself (default: only when P = 1, i.e. no helpers at all); False with P = 1
         runs the rollouts in one helper. allocator: the helpers' ("mimalloc", "system";
-        default $DRAKE_HAND_ROLLOUT_ALLOCATOR or "mimalloc")."""
+        default $DRAKE_HAND_ALLOCATOR or "mimalloc")."""
         c = scenario.controller
         self.processes = int(c.rollout_processes if processes is None else processes)
         self.local = (self.processes == 1) if local is None else bool(local)
