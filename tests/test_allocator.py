@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from drake_hand.allocator import ALLOCATOR_ENV, mimalloc_library
+from drake_hand.allocator import ALLOCATOR_ENV, helper_environment, mimalloc_library
 
 CHILD = ("from drake_hand.allocator import reexec_with_mimalloc; "
          "reexec_with_mimalloc(['-c', 'print(\"libmimalloc\" in open(\"/proc/self/maps\").read())']);"
@@ -42,3 +42,23 @@ def test_a_bad_allocator_is_named():
     with pytest.raises(subprocess.CalledProcessError) as e:
         _run(CHILD, **{ALLOCATOR_ENV: "jemalloc"})
     assert ALLOCATOR_ENV in e.value.stderr and "jemalloc" in e.value.stderr
+
+
+def test_helper_allocator_is_checked_and_preloaded_once(monkeypatch):
+    monkeypatch.setenv(ALLOCATOR_ENV, "jemalloc")
+    with pytest.raises(ValueError, match=ALLOCATOR_ENV):
+        helper_environment()
+    monkeypatch.delenv("LD_PRELOAD", raising=False)
+    monkeypatch.setenv(ALLOCATOR_ENV, "system")
+    env, used = helper_environment()
+    assert used == "system" and "LD_PRELOAD" not in env
+    lib = mimalloc_library()
+    if lib is None:
+        pytest.skip("cmeel-mimalloc is not installed")
+    env, used = helper_environment("mimalloc")
+    assert used == "mimalloc" and env["LD_PRELOAD"] == lib
+    # a process that already runs with mimalloc passes its LD_PRELOAD on unchanged (a second
+    # copy of the library in one process crashes it)
+    monkeypatch.setenv("LD_PRELOAD", lib)
+    env, used = helper_environment("mimalloc")
+    assert used == "mimalloc" and env["LD_PRELOAD"] == lib

@@ -9,13 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drake_hand.allocator import ALLOCATOR_ENV, mimalloc_library
 from drake_hand.control.mppi import HybridMPPI, MPPIParams, trajectory_cost
-from drake_hand.control.rollout import (
-    ALLOCATOR_ENV,
-    RolloutEngine,
-    helper_environment,
-    mimalloc_library,
-)
+from drake_hand.control.rollout import RolloutEngine
 from drake_hand.experiments.wiring import mid_task_state
 
 
@@ -64,26 +60,6 @@ def test_processes_and_direct_stepping_match_batch_eval(start_and_actions):
         split.close()
         beside.close()
     assert all(p.poll() is not None for p in procs)  # close() stopped the helpers
-
-
-def test_helper_allocator_is_checked_and_preloaded_once(monkeypatch):
-    monkeypatch.setenv(ALLOCATOR_ENV, "jemalloc")
-    with pytest.raises(ValueError, match=ALLOCATOR_ENV):
-        helper_environment()
-    monkeypatch.delenv("LD_PRELOAD", raising=False)
-    monkeypatch.setenv(ALLOCATOR_ENV, "system")
-    env, used = helper_environment()
-    assert used == "system" and "LD_PRELOAD" not in env
-    lib = mimalloc_library()
-    if lib is None:
-        pytest.skip("cmeel-mimalloc is not installed")
-    env, used = helper_environment("mimalloc")
-    assert used == "mimalloc" and env["LD_PRELOAD"] == lib
-    # a process that already runs with mimalloc passes its LD_PRELOAD on unchanged (a second
-    # copy of the library in one process crashes it)
-    monkeypatch.setenv("LD_PRELOAD", lib)
-    env, used = helper_environment("mimalloc")
-    assert used == "mimalloc" and env["LD_PRELOAD"] == lib
 
 
 def test_a_helper_that_dies_at_start_is_reported(start_and_actions, monkeypatch):

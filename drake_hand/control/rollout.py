@@ -21,8 +21,9 @@ this process compute part 0 itself beside P - 1 helpers (the previous split).
 The helpers run with mimalloc (`drake_hand.allocator`; `ALLOCATOR_ENV` = "system" turns it
 off): the SAP step allocates and frees many small blocks (its SapModel is a LeafSystem with a
 fresh Context per step), and glibc's malloc and free were a third of a step's time; with
-mimalloc a step costs about 0.7x (docs/controller.md). The allocator changes no result: the rollouts are bitwise those of this process
-(`tests/test_rollout.py`), and results are identical to one process. Fingertip contact is read
+mimalloc a step costs about 0.7x (docs/controller.md). The allocator changes no result: the
+rollouts are bitwise those of this process (`tests/test_rollout.py`), and results are
+identical to one process. Fingertip contact is read
 from the batch states with vectorized planar kinematics (pad centres vs the object's outline),
 so no contact results or geometry queries are evaluated per rollout.
 """
@@ -40,7 +41,7 @@ from pydrake.common import Parallelism
 from pydrake.systems.analysis import BatchEvalUniquePeriodicDiscreteUpdate
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hand.allocator import ALLOCATOR_ENV, helper_environment, mimalloc_library  # noqa: F401
+from drake_hand.allocator import ALLOCATOR_ENV, helper_environment
 from drake_hand.hand.kinematics import (
     PlanarHandKinematics,
     pad_gaps,
@@ -50,6 +51,7 @@ from drake_hand.hand.plant import add_hand_plant, object_pose
 from drake_hand.scenario import Scenario
 
 NUM_CONFIGS = 9
+
 
 def brake_configuration(k: int) -> np.ndarray:
     """Brakes (6, 1 = engaged) of configuration k in 0..8: joint k // 3 of the left finger and

@@ -144,7 +144,7 @@ def bench_pf(scenario, particles: int = 1000, steps: int = 300, echo=print) -> d
 FIDELITY_ACTIONS = ((0, (0.1, -0.05)), (0, (0.15, 0.0)), (4, (0.1, 0.0)), (4, (0.0, 0.1)),
                     (8, (-0.05, 0.1)), (2, (0.1, 0.1)), (6, (0.05, -0.1)), (1, (-0.1, -0.1)))
 START_XS = (-0.03, 0.0, 0.03)  # m, object x of the mid-task start grasps (y = 45 mm)
-PREVIOUS_SPLIT = "previous_split"  # bench_mppi's variant: the split of rollouts before mimalloc
+PREVIOUS_SPLIT = "previous_split"  # bench_mppi's variant: part 0 in this process, one helper
 # The wedged object (docs/hand_design.md, "Servo current and the estimator's motion model": at
 # 0.15 A a push near the stall position that friction holds; the rollouts predicted 8 mm where
 # the station moved 0.1 mm). The original state was not kept; this is a reconstruction: at
@@ -275,7 +275,9 @@ def bench_mppi(scenario, repeats: int = 5, start_xs=START_XS, fidelity: bool = T
     start, as in a trial), after one untimed warm-up decision each. `extra` maps names to
     further scenarios timed in the same rounds (variants to compare); with more than one rollout
     process the scenario's design is also timed with the previous split of its rollouts
-    (`PREVIOUS_SPLIT`: part 0 in this process beside one helper, glibc's malloc). Fidelity: rollout vs
+    (`PREVIOUS_SPLIT`: part 0 in this process beside one helper asked for glibc's malloc, which
+    it inherits mimalloc instead when this process runs with it, as under `drake-hand`; the JSON
+    records `helper_allocator`). Fidelity: rollout vs
     station object displacement for `FIDELITY_ACTIONS` from each start (period 0.2 s and the
     design's lookahead) and for the wedged case (`WEDGED`, reported apart). Returns the dict
     written as JSON; timings are wall clock on a possibly shared machine, so the ratio
@@ -286,8 +288,9 @@ def bench_mppi(scenario, repeats: int = 5, start_xs=START_XS, fidelity: bool = T
     designs.update(extra or {})
     options = {name: {} for name in designs}
     if scenario.controller.rollout_processes > 1:
-        # The same design with the previous split: part 0 in this process beside one helper,
-        # glibc's malloc everywhere (the rollouts are the same; only the time differs).
+        # The same design with the previous split: part 0 in this process beside one helper
+        # (glibc's malloc unless this process has mimalloc; the rollouts are the same, only the
+        # time differs).
         designs[PREVIOUS_SPLIT] = scenario
         options[PREVIOUS_SPLIT] = {"local": True, "allocator": "system"}
     timers = {name: _Timer(s, starts, **options[name]) for name, s in designs.items()}
