@@ -224,6 +224,12 @@ class ControllerConfig:
     rollout_time_step: float = 0.1
     rollout_object_base: str = "planar"
     rollout_planar_damping: list[float] = dc.field(default_factory=lambda: [10.0, 10.0, 0.05])
+    # How the planar damping follows the object: "fixed" (rollout_planar_damping as given) or
+    # "friction_load" (rollout_planar_damping is the default object's, ObjectConfig(): each
+    # object gets it scaled by its table friction load object.mu_table * object.mass over
+    # the default's, so a heavier or grippier object resists a push as much more as the
+    # table's Coulomb friction does; the default object's is unchanged).
+    rollout_damping_scaling: str = "fixed"
     rollout_contact_approximation: str = "lagged"
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
     # rollout_time_step; horizon * horizon_step is the lookahead (1.0 s). The controller
@@ -698,6 +704,8 @@ def validate(s: Scenario) -> None:
     _one_of("controller.rollout_contact_approximation", c.rollout_contact_approximation,
             ("sap", "similar", "lagged"))
     _length("controller.rollout_planar_damping", c.rollout_planar_damping, 3)
+    _one_of("controller.rollout_damping_scaling", c.rollout_damping_scaling,
+            ("fixed", "friction_load"))
     _one_of("controller.selection", c.selection, ("averages", "min_sample"))
     _one_of("controller.latency", c.latency, ("next_period", "instant"))
     if c.latency_compensation and c.latency != "next_period":

@@ -48,7 +48,7 @@ from drake_hand.hand.kinematics import (
     yaw_from_quaternion,
 )
 from drake_hand.hand.plant import add_hand_plant, object_pose
-from drake_hand.scenario import Scenario
+from drake_hand.scenario import ObjectConfig, Scenario
 
 NUM_CONFIGS = 9
 
@@ -63,6 +63,18 @@ def brake_configuration(k: int) -> np.ndarray:
 
 
 BRAKE_CONFIGS = np.array([brake_configuration(k) for k in range(NUM_CONFIGS)])
+
+
+def rollout_planar_damping(scenario: Scenario) -> np.ndarray:
+    """The rollout object's PlanarJoint damping (N s/m, N s/m, N m s): the scenario's
+    `controller.rollout_planar_damping`, with `rollout_damping_scaling` "friction_load" scaled
+    by the object's nominal table friction load (mu_table * mass) over the default object's."""
+    c, o = scenario.controller, scenario.object
+    damping = np.asarray(c.rollout_planar_damping, float)
+    if c.rollout_damping_scaling == "friction_load":
+        o0 = ObjectConfig()
+        damping = damping * (o.mu_table * o.mass) / (o0.mu_table * o0.mass)
+    return damping
 
 
 class RolloutEngine:
@@ -95,7 +107,7 @@ class RolloutEngine:
         plant, _, h = add_hand_plant(builder, scenario, time_step=self.time_step,
                                      with_table=self.object_base == "free",
                                      object_base=self.object_base,
-                                     planar_damping=c.rollout_planar_damping,
+                                     planar_damping=rollout_planar_damping(scenario),
                                      contact_approximation=c.rollout_contact_approximation)
         self._port = builder.ExportInput(plant.get_desired_state_input_port(h.hand), "desired")
         self.diagram = builder.Build()
