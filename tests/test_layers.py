@@ -16,7 +16,7 @@ PACKAGE = Path(drake_hand.__file__).resolve().parent
 #: Bottom to top; a module may import its own layer and the layers below it.
 LAYERS = (
     ("hardware", "geometry"),
-    ("scenario", "allocator"),
+    ("scenario", "allocator", "scheduling"),
     ("hand",),
     ("sensing",),
     ("station",),

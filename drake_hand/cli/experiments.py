@@ -17,6 +17,7 @@ from drake_hand.cli.common import (
     write_json,
     write_replay,
 )
+from drake_hand.scheduling import SIMULATION_NICE
 
 
 class Sensing(str, Enum):
@@ -44,7 +45,9 @@ def _summary_lines(r: dict) -> list[str]:
         f"{r.get('late_decisions', 0)} longer than the control period"
         + (f"; decisions {r['decisions']}, late at {r.get('late_periods', 0)} period boundaries"
            if r.get("decisions", "inline") != "inline" else ""),
-    ]
+    ] + ([f"simulated clock    behind the wall clock by {r['realtime_lag_ms_p95']:.0f} ms p95, "
+          f"{r['realtime_lag_ms_max']:.0f} ms at most"]
+         if r.get("realtime_lag_ms_p95") is not None else [])
 
 
 def _hardware_trial(s, meshcat, duration, html=None):
@@ -77,14 +80,15 @@ def _hardware_trial(s, meshcat, duration, html=None):
         write_replay(meshcat, html)
 
 
-def _emulated_trial(s, duration, json_out=None):
+def _emulated_trial(s, duration, json_out=None, physics_nice=0):
     """`trial --hardware --emulated`: the hardware path end to end with no hand."""
     import tempfile
 
     from drake_hand.experiments.trial import run_emulated_hardware_trial
 
     with tempfile.TemporaryDirectory() as d:
-        r = run_emulated_hardware_trial(s, Path(d), duration=duration, echo=typer.echo)
+        r = run_emulated_hardware_trial(s, Path(d), duration=duration, echo=typer.echo,
+                                        physics_nice=physics_nice)
     decisions = [row[2] for row in r["controller"] if row[1] == 2 and row[2] > 0]
     typer.echo(f"success            {'yes' if r['success'] else 'no'} (emulator's physics: "
                f"{r['goal_distance_mm']:.1f} mm from the goal, {r['progress_mm']:.1f} mm "
@@ -114,11 +118,13 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         duration: Optional[float] = typer.Option(None, help="Stop after this much (simulated) time."),
         realtime: bool = typer.Option(False, "--realtime", help="Pace the simulation by the wall clock with the controller on its own schedule, as on the hand (late decisions are counted)."),
         decisions: Optional[str] = typer.Option(None, help="Where MPPI decisions run: inline (simulated time waits for each), concurrent (in a worker thread while the simulation advances; the same results), realtime (never waited for). Default: realtime with --realtime, else inline."),
+        simulation_nice: int = typer.Option(SIMULATION_NICE, help="With --realtime: raise the nice value of the thread that runs the simulated station and the estimator by this much once the rollout helpers run, so the helpers get the cores first; with --hardware --emulated, of the emulator's physics thread (docs/controller.md; 0: equal priorities)."),
         emulated: bool = typer.Option(False, "--emulated", help="With --hardware: no hand; emulated servos and board (moved by the simulated station) and the driver in this process on LCM memq://. Ends on success, judged by the emulator's physics."),
     ):
         """Run the paper's task once: approach, then MPPI moves the object to the goal."""
         check_number("--seed", seed, minimum=0)
         check_number("--duration", duration, positive=True)
+        check_number("--simulation-nice", simulation_nice, minimum=0)
         check_writable("--json", json_out)
         check_writable("--html", html)
         s = load_scenario_or_exit(scenario)
@@ -145,7 +151,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             mc = Meshcat()
             typer.echo(f"meshcat: {mc.web_url()}")
         if hardware and emulated:
-            _emulated_trial(s, duration or 120.0, json_out)
+            _emulated_trial(s, duration or 120.0, json_out, physics_nice=simulation_nice)
             return
         if hardware:
             _hardware_trial(s, mc, duration or 120.0, html)
@@ -153,7 +159,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         from drake_hand.experiments.trial import run_trial
 
         result = run_trial(s, meshcat=mc, seed=seed, max_time=duration, realtime=realtime,
-                           decisions=decisions)
+                           decisions=decisions,
+                           simulation_nice=simulation_nice if realtime else 0)
         for line in _summary_lines(result):
             typer.echo(line)
         write_json(json_out, result)

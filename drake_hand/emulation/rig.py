@@ -69,15 +69,18 @@ class EmulatedRig:
     moved by the simulated station's physics, and the real `HandDriver` on one DrakeLcm.
 
     `lcm_url="memq://"` keeps everything in this process (tests); `close()` stops it all.
+    `physics_nice`: the physics thread's nice increment (`SimulatedHandPhysics`).
     """
 
-    def __init__(self, scenario, link_dir, lcm_url: str = "memq://", **config_overrides):
+    def __init__(self, scenario, link_dir, lcm_url: str = "memq://", physics_nice: int = 0,
+                 **config_overrides):
         self.hand = EmulatedHand(link_dir)
         settings = dict(servo_timeout_ms=50.0, status_max_age=0.2)
         settings.update(config_overrides)
         self.cfg = HardwareConfig(dynamixel_port=self.hand.dynamixel_port,
                                   board_port=self.hand.board_port, lcm_url=lcm_url, **settings)
-        self.physics = SimulatedHandPhysics(scenario, self.cfg).attach(self.hand)
+        self.physics = SimulatedHandPhysics(scenario, self.cfg,
+                                            nice=physics_nice).attach(self.hand)
         self.hand.start()
         self.physics.start()
         self.lcm = DrakeLcm(lcm_url)

@@ -33,6 +33,7 @@ from drake_hand.emulation.servo_emulator import ServoPhysicsOutput
 from drake_hand.hand.plant import JOINT_NAMES, MOTOR_NAMES
 from drake_hand.hardware.config import HardwareConfig
 from drake_hand.station.brakes import StationSimulator
+from drake_hand.scheduling import lower_thread_priority
 from drake_hand.station.station import MakeHandStation, add_constant_commands
 
 
@@ -40,8 +41,12 @@ class SimulatedHandPhysics:
     """A simulated station in a background thread, exposed as emulator physics callbacks."""
 
     def __init__(self, scenario, hardware_config: HardwareConfig | None = None, meshcat=None,
-                 realtime_rate: float = 1.0, max_chunk: float = 0.05):
+                 realtime_rate: float = 1.0, max_chunk: float = 0.05,
+                 nice: int = 0):
+        """nice: the nice increment of the background thread that `start()` makes
+        (`drake_hand.scheduling`: the world yields the cores to the controller's helpers)."""
         self.scenario = scenario
+        self.nice = int(nice)
         self.cfg = (hardware_config or HardwareConfig()).validate()
         self.realtime_rate = float(realtime_rate)
         self.max_chunk = float(max_chunk)
@@ -81,7 +86,8 @@ class SimulatedHandPhysics:
         """Runs ``run()`` in a background thread. Not with a Meshcat: Drake's Meshcat must be
         used from the thread that created it, so then call ``run()`` from that thread."""
         self._stop.clear()
-        self._thread = threading.Thread(target=self.run, name="sim-physics", daemon=True)
+        self._thread = threading.Thread(target=self._run_in_background, name="sim-physics",
+                                        daemon=True)
         self._thread.start()
         return self
 
@@ -97,6 +103,10 @@ class SimulatedHandPhysics:
         return self.sim.context.get_time()
 
     # --- simulation loop ----------------------------------------------------------------------
+    def _run_in_background(self) -> None:
+        lower_thread_priority(self.nice)
+        self.run()
+
     def run(self, duration: float | None = None) -> None:
         """Advances the station in (scaled) real time until ``stop()`` or ``duration`` wall s.
         An exception inside the simulation is kept in ``error`` (and ends the loop)."""

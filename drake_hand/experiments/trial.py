@@ -21,6 +21,7 @@ from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
 from drake_hand.experiments.seeds import classify, seed_streams
 from drake_hand.experiments.wiring import add_trial_systems
 from drake_hand.scenario import Scenario
+from drake_hand.scheduling import lower_thread_priority
 from drake_hand.station.brakes import StationSimulator
 from drake_hand.station.station import MakeHandStation
 from drake_hand.station.world import sample_world, station_scenario
@@ -76,7 +77,7 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
 
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
               max_time: float | None = None, realtime: bool = False,
-              decisions: str | None = None) -> dict:
+              decisions: str | None = None, simulation_nice: int = 0) -> dict:
     """Runs the paper's task once in simulation; returns the metrics, the time series and where
     it came from (`provenance`: machine, versions, commit, scenario hash, every seed, the
     world drawn for this seed).
@@ -87,7 +88,14 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     done at a period boundary is late, counted in `late_periods`). `decisions` overrides
     where decisions run (default: "realtime" with realtime=True, else "inline"; "concurrent"
     gives inline's results with the decision and the simulation overlapping in wall time).
-    `late_decisions` counts the decisions that took longer than the control period."""
+    `late_decisions` counts the decisions that took longer than the control period.
+    With realtime=True, `realtime_lag_ms_p95` / `_max` say how far the simulated clock fell
+    behind the wall clock (sampled every SAMPLE_PERIOD).
+
+    simulation_nice > 0 raises the nice value of the thread that advances the Diagram (station
+    physics, sensors, estimator) by that much once the rollout helpers run, so that on a
+    shared machine the helpers get the cores first while a decision runs
+    (`drake_hand.scheduling`; the thread keeps it)."""
     decision_mode = decisions or ("realtime" if realtime else "inline")
     provenance = {"scenario_hash": scenario_hash(scenario), "machine": machine_info()}
     scenario = _seeded(scenario, seed)
@@ -95,6 +103,7 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     parts = build_trial_diagram(scenario, meshcat=meshcat, world=world,
                                 decisions=decision_mode)
     sim = StationSimulator(parts.diagram, scenario)
+    lower_thread_priority(simulation_nice)
     if realtime:
         sim.simulator.set_target_realtime_rate(1.0)
     if meshcat is not None:
@@ -119,7 +128,10 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     wall0 = time.perf_counter()
     sim.initialize()
     t = 0.0
+    lags = []  # s, wall clock minus simulated time since the start, realtime only
     while True:
+        if realtime:
+            lags.append(time.perf_counter() - wall0 - t)
         truth = ports["sim.object_pose"].Eval(root)
         est = ports["estimator.object_pose_estimated"].Eval(root)
         cov = np.asarray(ports["estimator.object_pose_covariance"].Eval(root)).reshape(3, 3)
@@ -174,6 +186,11 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     result["late_decisions"] = int(np.sum(decisions > period_ms))
     result["late_periods"] = int(ports["controller.diagnostics"].Eval(root).late_periods)
     result["realtime"] = bool(realtime)
+    if realtime:
+        lag = np.maximum(np.asarray(lags) - (lags[0] if lags else 0.0), 0.0)
+        result["realtime_lag_ms_p95"] = float(np.percentile(lag, 95) * 1e3) if lags else None
+        result["realtime_lag_ms_max"] = float(np.max(lag) * 1e3) if lags else None
+    result["simulation_nice"] = int(simulation_nice)
     result["decisions"] = decision_mode
     result["series"] = dc.asdict(series)
     return result
@@ -275,7 +292,8 @@ PROGRESS_LINGER_S = 1.0  # s of wall clock a `stop_after_progress` run goes on a
 
 
 def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 120.0,
-                                echo=print, stop_after_progress: float | None = None) -> dict:
+                                echo=print, stop_after_progress: float | None = None,
+                                physics_nice: int = 0) -> dict:
     """The paper's task through the whole hardware path with no hand: emulated servos and board
     on pseudo-terminals moved by the simulated station's physics (its own thread), the real
     HandDriver and `run_hardware_trial`'s Diagram, in this process on LCM memq://.
@@ -286,21 +304,25 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
     shorter check; the estimate, reported every 0.5 s, has caught up with a fast slide by then).
     Returns `run_hardware_trial`'s dict plus `success`, `goal_distance_mm` (on the task's
     success axis), `progress_mm` (how much closer to the goal the object came),
-    `object_path` [(wall s, x, y)] of the true object, `t_contact` and `late_periods`."""
+    `object_path` [(wall s, x, y)] of the true object, `t_contact` and `late_periods`.
+    physics_nice: the emulator's physics thread's nice increment (`drake_hand.scheduling`)."""
     from drake_hand.emulation.rig import EmulatedRig
 
     goal = np.asarray(scenario.object.goal_xy)
-    rig = EmulatedRig(scenario, link_dir)
+    rig = EmulatedRig(scenario, link_dir, physics_nice=physics_nice)
     path = []
     wall0 = time.monotonic()
 
     start = np.linalg.norm(np.asarray(scenario.object.initial_xy) - goal)
     progressed_at = []  # wall time at which the object first came stop_after_progress closer
 
+    lags = []  # s, how far the emulator's physics was behind the wall clock at each check
+
     def reached() -> bool:
         xy = rig.physics.object_pose()[:2]
         now = time.monotonic() - wall0
         path.append([now, *xy])
+        lags.append(rig.physics.realtime_lag)
         if (stop_after_progress is not None and not progressed_at
                 and start - np.linalg.norm(xy - goal) >= stop_after_progress):
             progressed_at.append(now)
@@ -329,7 +351,9 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
     xy = np.asarray(path[-1][1:])
     r.update(success=bool(goal_errors(xy, goal, scenario.task.success_axis)[0]
                           < scenario.task.success_distance),
-             progress_mm=float((start - np.linalg.norm(xy - goal)) * 1e3), object_path=path, late_periods=int(diag.late_periods),
-             t_contact=float(diag.t_contact),
+             progress_mm=float((start - np.linalg.norm(xy - goal)) * 1e3), object_path=path,
+             late_periods=int(diag.late_periods), t_contact=float(diag.t_contact),
+             physics_nice=int(physics_nice),
+             physics_lag_ms_max=float(max(lags) * 1e3) if lags else None,
              goal_distance_mm=float(goal_errors(xy, goal, scenario.task.success_axis)[0] * 1e3))
     return r
