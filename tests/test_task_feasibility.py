@@ -84,3 +84,21 @@ def test_box_grasp_puts_the_pads_on_opposite_faces_at_one_height(x):
     assert abs(heights[0] - heights[1]) < 1e-3
     assert np.all(np.abs(heights) <= half - FACE_MARGIN + 1e-4)
     assert c[0][0] < x - half and c[1][0] > x + half  # on the -x and +x faces
+
+
+@pytest.mark.parametrize("seed", [11, 36, 60])
+def test_box_grasp_keeps_each_pad_on_its_own_side_when_the_far_face_is_out_of_reach(seed):
+    """Generalization tuning seeds whose box's far face (83-86 mm from the hand's bisecting
+    plane) lies beyond the far finger's hook (its pad centre reaches |x| = 110 mm): the preset
+    grasp keeps each pad beyond its own face (the far pad at its joint limits, pressing deeper
+    than `squeeze`) instead of letting both pads settle on the near face, where both contact
+    residuals are met (docs/analysis/box_stall/README.md)."""
+    from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
+
+    s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
+    assert task["shape"] == "box"
+    kin = FingertipKinematics.make(s)
+    c = kin.pad_centers(preset_grasp(s, kin=kin))
+    x, half = s.object.initial_xy[0], s.object.shape.size[0] / 2
+    assert abs(x) + half > 0.082  # the case: the far face beyond the hook's reach
+    assert c[0][0] < x - half and c[1][0] > x + half  # on the -x and +x sides

@@ -29,7 +29,9 @@ def preset_grasp(scenario: Scenario, xy=None, squeeze: float = 0.002,
     A box (at the scenario's initial yaw) is grasped on two opposite faces, both contacts at the
     same height along the faces and at least FACE_MARGIN from their edges: contacts not on one
     normal of the faces would form a couple that turns the box while the fingers close (a
-    grasp planned for the box's inscribed circle puts the pads up to 16 mm inside a 70 mm box).
+    grasp planned for the box's inscribed circle puts the pads up to 16 mm inside a 70 mm box),
+    and each pad on its own side of the box (a face beyond the far finger's reach otherwise
+    ends with both pads on the near face, docs/analysis/box_stall/README.md).
     """
     kin = kin or FingertipKinematics.make(scenario)
     xy = np.asarray(scenario.object.initial_xy if xy is None else xy, float)
@@ -37,7 +39,7 @@ def preset_grasp(scenario: Scenario, xy=None, squeeze: float = 0.002,
     radius = planar_radius(shape)
     yaw = float(scenario.object.initial_theta)
     box = isinstance(shape, Box)
-    half_y = shape.size[1] / 2 if box else 0.0
+    half_x, half_y = (shape.size[0] / 2, shape.size[1] / 2) if box else (0.0, 0.0)
 
     def residual(q6):
         c = kin.pad_centers(q6)
@@ -49,7 +51,13 @@ def preset_grasp(scenario: Scenario, xy=None, squeeze: float = 0.002,
             contact = (pad_gaps(c, xy, yaw, shape) + squeeze) * 400.0
             ly = -np.sin(yaw) * v[:, 0] + np.cos(yaw) * v[:, 1]  # contact heights, box frame
             on_face = np.maximum(np.abs(ly) - (half_y - FACE_MARGIN), 0.0)
-            face = np.concatenate([[(ly[0] - ly[1]) * 100.0], on_face * 400.0])
+            # each pad beyond its own face (the left pad's centre left of the -x face, the
+            # right's right of the +x face): a far face out of reach must not let both pads
+            # settle on the near face, where their contact residuals are both met
+            lx = np.cos(yaw) * v[:, 0] + np.sin(yaw) * v[:, 1]  # pad -> axis, box frame
+            own_side = np.maximum([half_x - lx[0], half_x + lx[1]], 0.0)
+            face = np.concatenate([[(ly[0] - ly[1]) * 100.0], on_face * 400.0,
+                                   own_side * 400.0])
         else:
             contact = (dist - (radius + PAD_RADIUS - squeeze)) * 400.0
             face = []
