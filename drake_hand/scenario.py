@@ -220,7 +220,8 @@ class ControllerConfig:
     # The rollout model (docs/controller.md): its plant time step (s), the object's base
     # ("planar": a PlanarJoint with viscous damping `rollout_planar_damping` (N s/m, N s/m,
     # N m s) standing in for table friction, and no table; "free": as the station, a free body
-    # on feet with table contact) and its contact approximation (the station keeps plant.*).
+    # on feet with table contact) and its contact approximation (the station keeps plant.*;
+    # "similar" follows the station's object more closely than "lagged" at 1.15x the cost).
     rollout_time_step: float = 0.1
     rollout_object_base: str = "planar"
     rollout_planar_damping: list[float] = dc.field(default_factory=lambda: [10.0, 10.0, 0.05])
@@ -230,7 +231,7 @@ class ControllerConfig:
     # the default's, so a heavier or grippier object resists a push as much more as the
     # table's Coulomb friction does; the default object's is unchanged).
     rollout_damping_scaling: str = "fixed"
-    rollout_contact_approximation: str = "lagged"
+    rollout_contact_approximation: str = "similar"
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
     # rollout_time_step; horizon * horizon_step is the lookahead (1.0 s). The controller
     # executes the plan's first 1 / (rate_hz * horizon_step) steps each period; with
