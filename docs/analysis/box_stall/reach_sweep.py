@@ -8,7 +8,7 @@ approach's stages (order distal, middle, proximal) before the grasp.
 import sys
 import numpy as np
 from drake_hand.scenario import load_scenario, Box
-from drake_hand.hand.plant import make_hand_plant
+from approach_overlap import deepest_approach_overlap
 from drake_hand.hand.grasp import preset_grasp
 from drake_hand.hand.kinematics import FingertipKinematics, pad_gaps
 
@@ -22,25 +22,6 @@ for ax in [0.030, 0.034, 0.038, 0.040, 0.042, 0.044, 0.046, 0.048, 0.050]:
     kin = FingertipKinematics.make(sc)
     q = preset_grasp(sc, kin=kin)
     gaps = pad_gaps(kin.pad_centers(q), np.asarray(sc.object.initial_xy), 0.0, sc.object.shape)
-    plant, sg, h, diagram = make_hand_plant(sc)
-    ctx = diagram.CreateDefaultContext()
-    pc = plant.GetMyMutableContextFromRoot(ctx); sgc = sg.GetMyContextFromRoot(ctx)
-    insp = sg.model_inspector()
-    def depth(qq):
-        for j, v in zip(h.joints, qq): j.set_angle(pc, float(v))
-        worst, who = 0.0, None
-        for p in sg.get_query_output_port().Eval(sgc).ComputeSignedDistancePairwiseClosestPoints(0.05):
-            na, nb = insp.GetName(p.id_A), insp.GetName(p.id_B)
-            if ("object_side" in na) != ("object_side" in nb) and "table" not in na + nb and "palm" not in na + nb:
-                if p.distance < worst: worst, who = p.distance, (na if "object" not in na else nb)
-        return worst, who
-    qq = np.zeros(6); worst = (0.0, None)
-    for i in (2, 1, 0):
-        q0 = qq.copy()
-        for a in np.linspace(0, 1, 41)[1:-1]:
-            qq[[i, 3 + i]] = q0[[i, 3 + i]] + a * (q[[i, 3 + i]] - q0[[i, 3 + i]])
-            d = depth(qq)
-            if d[0] < worst[0]: worst = d
-        qq[[i, 3 + i]] = q[[i, 3 + i]]
+    worst = deepest_approach_overlap(sc, q)
     print(f"|x| {ax*1e3:4.0f} mm far face {ax*1e3+side*5e2:5.1f} mm  grasp {np.round(q, 2)}  gaps {np.round(gaps*1e3, 1)} mm"
           f"  deepest overlap during the approach {worst[0]*1e3:6.1f} mm ({worst[1]})", flush=True)
