@@ -221,7 +221,8 @@ class ControllerConfig:
     # ("planar": a PlanarJoint with viscous damping `rollout_planar_damping` (N s/m, N s/m,
     # N m s) standing in for table friction, and no table; "free": as the station, a free body
     # on feet with table contact) and its contact approximation (the station keeps plant.*;
-    # "similar" follows the station's object more closely than "lagged" at 1.15x the cost).
+    # "similar" follows the station's object more closely than "lagged", at 1.15x the cost per
+    # benchmark decision and about 1.3x along a trial).
     rollout_time_step: float = 0.1
     rollout_object_base: str = "planar"
     rollout_planar_damping: list[float] = dc.field(default_factory=lambda: [10.0, 10.0, 0.05])

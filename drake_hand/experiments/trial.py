@@ -186,10 +186,10 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     result["late_decisions"] = int(np.sum(decisions > period_ms))
     result["late_periods"] = int(ports["controller.diagnostics"].Eval(root).late_periods)
     result["realtime"] = bool(realtime)
-    if realtime:
-        lag = np.maximum(np.asarray(lags) - (lags[0] if lags else 0.0), 0.0)
-        result["realtime_lag_ms_p95"] = float(np.percentile(lag, 95) * 1e3) if lags else None
-        result["realtime_lag_ms_max"] = float(np.max(lag) * 1e3) if lags else None
+    if realtime:  # the loop samples the lag before its first break, so `lags` is not empty
+        lag_ms = np.maximum(np.asarray(lags) - lags[0], 0.0) * 1e3
+        result["realtime_lag_ms_p95"] = float(np.percentile(lag_ms, 95))
+        result["realtime_lag_ms_max"] = float(lag_ms.max())
     result["simulation_nice"] = int(simulation_nice)
     result["decisions"] = decision_mode
     result["series"] = dc.asdict(series)
