@@ -9,6 +9,7 @@ controller:
   rollout_time_step: 0.04
   rollout_object_base: free
   rollout_contact_approximation: sap
+  rollout_contact_approximation_beyond_period: ""
   rollout_processes: 1
   workers: 2
   selection: min_sample

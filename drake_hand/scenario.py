@@ -233,6 +233,11 @@ class ControllerConfig:
     # table's Coulomb friction does; the default object's is unchanged).
     rollout_damping_scaling: str = "fixed"
     rollout_contact_approximation: str = "similar"
+    # The contact approximation of the rollout steps after the first control period (what
+    # executes before the next decision is rolled out with rollout_contact_approximation):
+    # "" = the same throughout; e.g. "lagged" costs less per step where only the ranking of
+    # the samples' ends depends on it.
+    rollout_contact_approximation_beyond_period: str = ""
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
     # rollout_time_step; horizon * horizon_step is the lookahead (1.0 s). The controller
     # executes the plan's first 1 / (rate_hz * horizon_step) steps each period; with
@@ -705,6 +710,8 @@ def validate(s: Scenario) -> None:
     _positive("controller.stall_shortfall", c.stall_shortfall)
     _one_of("controller.rollout_contact_approximation", c.rollout_contact_approximation,
             ("sap", "similar", "lagged"))
+    _one_of("controller.rollout_contact_approximation_beyond_period",
+            c.rollout_contact_approximation_beyond_period, ("", "sap", "similar", "lagged"))
     _length("controller.rollout_planar_damping", c.rollout_planar_damping, 3)
     _one_of("controller.rollout_damping_scaling", c.rollout_damping_scaling,
             ("fixed", "friction_load"))

@@ -115,3 +115,29 @@ def test_selection_rule_costs_and_rollout_count(selection, start_and_actions):
         np.testing.assert_allclose(res.config_costs, want)
         assert np.isfinite(res.predicted_xy[res.config]).all()
         assert np.isnan(np.delete(res.predicted_xy, res.config, axis=0)).all()
+
+
+def test_second_approximation_beyond_the_first_period(start_and_actions):
+    """rollout_contact_approximation_beyond_period: the first control period's steps are the
+    first approximation's to the bit, the rest are the second's continued from there."""
+    import dataclasses as dc
+
+    s, start, _, acts = start_and_actions
+
+    def engine(first, beyond):
+        c = dc.replace(s.controller, rollout_contact_approximation=first,
+                       rollout_contact_approximation_beyond_period=beyond)
+        return RolloutEngine(dc.replace(s, controller=c), processes=1, workers=1)
+
+    similar, hybrid, lagged = (engine("similar", ""), engine("similar", "lagged"),
+                               engine("lagged", ""))
+    assert hybrid.near_horizon_steps == 2 and len(hybrid._models) == 2
+    assert len(similar._models) == 1
+    x0 = similar.start_state(*start)
+    a = np.clip(acts[:1], similar.lo, similar.hi)
+    want_near = similar._step_direct(0, x0, a)
+    got = hybrid._step_direct(0, x0, a)
+    np.testing.assert_array_equal(got[:, :2], want_near[:, :2])
+    want_far = lagged._step_direct(0, want_near[:, 1, 0], a[:, 2:])
+    np.testing.assert_array_equal(got[:, 2:], want_far)
+    assert not np.array_equal(got[:, 2:], want_near[:, 2:])

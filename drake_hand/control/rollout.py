@@ -102,32 +102,28 @@ class RolloutEngine:
         self._parallel = Parallelism(self.workers)
         self.contact_tolerance = contact_tolerance
         self.object_base = c.rollout_object_base
-        builder = DiagramBuilder()
-        # A planar object never touches the table (its damping stands in for the friction).
-        plant, _, h = add_hand_plant(builder, scenario, time_step=self.time_step,
-                                     with_table=self.object_base == "free",
-                                     object_base=self.object_base,
-                                     planar_damping=rollout_planar_damping(scenario),
-                                     contact_approximation=c.rollout_contact_approximation)
-        self._port = builder.ExportInput(plant.get_desired_state_input_port(h.hand), "desired")
-        self.diagram = builder.Build()
-        self.plant, self.handles = plant, h
+        # The first control period's steps (what executes before the next decision) use
+        # rollout_contact_approximation; the rest of the lookahead, if
+        # rollout_contact_approximation_beyond_period names another, a second plant with it
+        # (the same model and state layout).
+        approximations = [c.rollout_contact_approximation]
+        if c.rollout_contact_approximation_beyond_period not in (
+                "", c.rollout_contact_approximation):
+            approximations.append(c.rollout_contact_approximation_beyond_period)
+        self.near_horizon_steps = (
+            max(1, int(round(1.0 / (c.rate_hz * c.horizon_step))))
+            if len(approximations) > 1 else c.horizon)
+        self._models = [_RolloutModel(scenario, self.time_step, approximation)
+                        for approximation in approximations]
+        first = self._models[0]
+        self.diagram, self.plant, self.handles = first.diagram, first.plant, first.handles
+        h = self.handles
         self.lo, self.hi = scenario.servo.position_limits
-        self.nq = plant.num_positions()
-        self._planar = (plant.GetJointByName("object_planar")
+        self.nq = self.plant.num_positions()
+        self._planar = (self.plant.GetJointByName("object_planar")
                         if self.object_base == "planar" else None)
         self._obj_q = (self._planar.position_start() if self._planar is not None
                        else h.object_body.floating_positions_start())
-        self._contexts, self._inputs, self._discrete = [], [], []
-        for k in range(NUM_CONFIGS):
-            ctx = self.diagram.CreateDefaultContext()
-            pc = plant.GetMyMutableContextFromRoot(ctx)
-            for joint, on in zip(h.joints, BRAKE_CONFIGS[k]):
-                if on:
-                    joint.Lock(pc)
-            self._inputs.append(self.diagram.get_input_port(0).FixValue(ctx, np.zeros(4)))
-            self._discrete.append(self.diagram.AllocateDiscreteVariables())
-            self._contexts.append(ctx)
         self._scratch = self.diagram.CreateDefaultContext()
         self.kinematics = PlanarHandKinematics(scenario)
 
@@ -231,19 +227,24 @@ class RolloutEngine:
         xy = self.object_pose_from_states(flat)[0].reshape(T, n, 2).transpose(1, 0, 2)
         return miss.astype(float), xy
 
+    def _model(self, t: int) -> "_RolloutModel":
+        """The rollout model of horizon step t (the second one beyond the first period)."""
+        return self._models[0 if t < self.near_horizon_steps else -1]
+
     def _step_direct(self, k, x0, actions):
-        ctx, ds, u_value = self._contexts[k], self._discrete[k], self._inputs[k]
         n, T = actions.shape[:2]
         out = np.zeros((len(x0), T, n))
         u = np.zeros(4)
         for i in range(n):
             x = np.asarray(x0, float)
             for t in range(T):
+                model = self._model(t)
+                ctx, ds, u_value = model.contexts[k], model.discrete[k], model.inputs[k]
                 u[:2] = actions[i, t]
                 u_value.GetMutableData().get_mutable_value().SetFromVector(u)
                 for _ in range(self.substeps):
                     ctx.SetDiscreteState(x)
-                    self.diagram.CalcForcedDiscreteVariableUpdate(ctx, ds)
+                    model.diagram.CalcForcedDiscreteVariableUpdate(ctx, ds)
                     x = ds.get_vector(0).CopyToVector()
                 out[:, t, i] = x
         return out
@@ -255,13 +256,43 @@ class RolloutEngine:
         times = np.zeros(n)
         U = np.zeros((4, n), order="F")
         for t in range(T):
+            model = self._model(t)
             U[:2] = actions[:, t].T
             X = BatchEvalUniquePeriodicDiscreteUpdate(
-                self.diagram, self._contexts[k], times, X, U,
-                num_time_steps=self.substeps, input_port_index=self._port,
+                model.diagram, model.contexts[k], times, X, U,
+                num_time_steps=self.substeps, input_port_index=model.port,
                 parallelize=self._parallel)
             out[:, t] = X
         return out
+
+
+class _RolloutModel:
+    """One rollout Diagram (plant + scene graph with the given contact approximation) and a
+    context per brake configuration (its braked joints Locked), with the desired-state input
+    fixed in each."""
+
+    def __init__(self, scenario: Scenario, time_step: float, contact_approximation: str):
+        object_base = scenario.controller.rollout_object_base
+        builder = DiagramBuilder()
+        # A planar object never touches the table (its damping stands in for the friction).
+        plant, _, h = add_hand_plant(builder, scenario, time_step=time_step,
+                                     with_table=object_base == "free",
+                                     object_base=object_base,
+                                     planar_damping=rollout_planar_damping(scenario),
+                                     contact_approximation=contact_approximation)
+        self.port = builder.ExportInput(plant.get_desired_state_input_port(h.hand), "desired")
+        self.diagram = builder.Build()
+        self.plant, self.handles = plant, h
+        self.contexts, self.inputs, self.discrete = [], [], []
+        for k in range(NUM_CONFIGS):
+            ctx = self.diagram.CreateDefaultContext()
+            pc = plant.GetMyMutableContextFromRoot(ctx)
+            for joint, on in zip(h.joints, BRAKE_CONFIGS[k]):
+                if on:
+                    joint.Lock(pc)
+            self.inputs.append(self.diagram.get_input_port(0).FixValue(ctx, np.zeros(4)))
+            self.discrete.append(self.diagram.AllocateDiscreteVariables())
+            self.contexts.append(ctx)
 
 
 class _Helpers:
