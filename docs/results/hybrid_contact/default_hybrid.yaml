@@ -1,0 +1,7 @@
+object:
+  shape: !Cylinder {radius: 0.04, height: 0.14}
+  initial_xy: [-0.045, 0.045]
+  goal_xy: [0.045, 0.045]
+controller:
+  rollout_contact_approximation: similar
+  rollout_contact_approximation_beyond_period: lagged
