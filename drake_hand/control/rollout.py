@@ -5,6 +5,9 @@ A rollout starts from the *estimated* state (measured joint angles, measured mot
 estimated object (x, y, theta), upright and at rest, zero velocities), holds one brake
 configuration over the whole horizon (the braked joints are Locked in that configuration's own
 context), and applies one motor command per horizon step (`substeps` plant steps each).
+With `controller.rollout_contact_approximation_beyond_period` set to another approximation, the
+steps after the first control period run in a second rollout Diagram with it (`_RolloutModel`;
+the same model and state layout), continued from the first one's state.
 
 With `controller.workers` = 1 (the default) each sample is stepped in its configuration's own
 context (`CalcForcedDiscreteVariableUpdate`; as fast per step as a batch call, without its

@@ -234,6 +234,8 @@ def _design_info(scenario, engine) -> dict:
             "plant_steps_per_rollout": engine.substeps * c.horizon,
             "rollout_object_base": c.rollout_object_base,
             "rollout_contact_approximation": c.rollout_contact_approximation,
+            "rollout_contact_approximation_beyond_period":
+                c.rollout_contact_approximation_beyond_period,
             "rollout_processes": engine.processes, "workers": engine.workers,
             "rollouts_in_controller_process": engine.local,
             "helper_allocator": engine.allocator,
