@@ -113,9 +113,7 @@ class RolloutEngine:
         if c.rollout_contact_approximation_beyond_period not in (
                 "", c.rollout_contact_approximation):
             approximations.append(c.rollout_contact_approximation_beyond_period)
-        self.near_horizon_steps = (
-            max(1, int(round(1.0 / (c.rate_hz * c.horizon_step))))
-            if len(approximations) > 1 else c.horizon)
+        self.near_horizon_steps = max(1, int(round(1.0 / (c.rate_hz * c.horizon_step))))
         self._models = [_RolloutModel(scenario, self.time_step, approximation)
                         for approximation in approximations]
         first = self._models[0]
@@ -238,16 +236,17 @@ class RolloutEngine:
         n, T = actions.shape[:2]
         out = np.zeros((len(x0), T, n))
         u = np.zeros(4)
+        # Horizon step t's diagram, context, discrete-state buffer and fixed input value.
+        per_step = [(m.diagram, m.contexts[k], m.discrete[k], m.inputs[k])
+                    for m in map(self._model, range(T))]
         for i in range(n):
             x = np.asarray(x0, float)
-            for t in range(T):
-                model = self._model(t)
-                ctx, ds, u_value = model.contexts[k], model.discrete[k], model.inputs[k]
+            for t, (diagram, ctx, ds, u_value) in enumerate(per_step):
                 u[:2] = actions[i, t]
                 u_value.GetMutableData().get_mutable_value().SetFromVector(u)
                 for _ in range(self.substeps):
                     ctx.SetDiscreteState(x)
-                    model.diagram.CalcForcedDiscreteVariableUpdate(ctx, ds)
+                    diagram.CalcForcedDiscreteVariableUpdate(ctx, ds)
                     x = ds.get_vector(0).CopyToVector()
                 out[:, t, i] = x
         return out
