@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 
 from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
+from pydrake.systems.framework import DiagramBuilder
+
 from drake_hand.experiments.trial import build_trial_diagram
 
 DOCUMENTED = ("hand.motor_position_command", "hand.brake_command")
@@ -178,3 +180,45 @@ def test_summarize_failure_fiducial_and_no_contact():
     r = summarize(s, GOAL, None, None, "proximity")
     assert r["avg_pose_error_mm"] is None and r["execution_time_s"] is None
     assert r["first_contact_time_s"] is None
+
+
+# ---------------------------------------------------------------------------- the goal monitor
+def test_goal_monitor_catches_an_object_that_passes_the_goal_between_samples():
+    """An object moving 0.3 m/s along x, sampled by a 2 ms zero-order hold as the plant's
+    steps: it passes the goal's 1 mm band (x in (3.5, 5.5) mm) between the trial's 0.1 s
+    samples (x = -10, 20 mm), and the monitor stops the simulator at the first step inside it."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.primitives import TrajectorySource, ZeroOrderHold
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from drake_hand.experiments.trial import goal_reached_monitor
+
+    builder = DiagramBuilder()
+    motion = PiecewisePolynomial.FirstOrderHold(
+        [0.0, 1.0], np.array([[-0.010, 0.290], [GOAL[1]] * 2, [0.0, 0.0]]))
+    source = builder.AddSystem(TrajectorySource(motion))
+    hold = builder.AddSystem(ZeroOrderHold(0.002, 3))
+    builder.Connect(source.get_output_port(), hold.get_input_port())
+    builder.ExportOutput(hold.get_output_port(), "sim.object_pose")
+    diagram = builder.Build()
+    port = diagram.GetOutputPort("sim.object_pose")
+    goal = (0.0045, GOAL[1])
+
+    sampled = Simulator(diagram)
+    sampled.Initialize()
+    for k in range(1, 4):  # without the monitor the 0.1 s samples never see the band
+        sampled.AdvanceTo(0.1 * k)
+        assert goal_errors(port.Eval(sampled.get_context())[:2], goal)[0] > 0.001
+
+    sim = Simulator(diagram)
+    sim.set_monitor(goal_reached_monitor(diagram, port, goal, "x", 0.001))
+    sim.Initialize()
+    status = sim.AdvanceTo(0.3)
+    assert status.reason() == status.ReturnReason.kReachedTerminationCondition
+    x = port.Eval(sim.get_context())[0]
+    assert abs(x - goal[0]) < 0.001
+    # the first step inside the band: at the end of the step to t the hold shows
+    # x(t - 2 ms) = -10 mm + 0.3 m/s (t - 2 ms), and the step before showed x(t - 4 ms)
+    t = sim.get_context().get_time()
+    assert x == pytest.approx(-0.010 + 0.3 * (t - 0.002))
+    assert abs(-0.010 + 0.3 * (t - 0.004) - goal[0]) > 0.001

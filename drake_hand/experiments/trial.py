@@ -3,7 +3,9 @@
 `build_trial_diagram` assembles the one Diagram (simulated or hardware station, estimator,
 controller, Meshcat layers); `run_trial` runs it: approach to the preset grasp, then MPPI, until
 the object's ground truth is within the success distance of the goal or 60 s have passed since
-first contact, recording estimate and ground truth for the metrics.
+first contact, recording estimate and ground truth for the metrics. The success test runs at
+every simulator step (`goal_reached_monitor`), as the paper's rule reads: an object that passes
+through the 1 mm band between two of the 0.1 s samples has reached the goal.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import logging
 import time
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, EventStatus
 
 from drake_hand.control.controller import PHASE_MPPI, make_controller
 from drake_hand.experiments.machine import machine_info, scenario_hash
@@ -139,6 +141,9 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
         phase = diag.phase
         if first_contact is None and diag.t_contact >= 0:
             first_contact = float(diag.t_contact)
+            sim.simulator.set_monitor(goal_reached_monitor(
+                parts.diagram, ports["sim.object_pose"], goal, task.success_axis,
+                task.success_distance))
         series.append(t, truth[:2], est[:2], np.sqrt(np.maximum(np.diag(cov)[:2], 0)),
                       phase == PHASE_MPPI, diag.config, diag.decision_ms)
         series.append_estimator(ports["estimator.effective_sample_size"].Eval(root)[0],
@@ -158,7 +163,8 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
         if t >= limit or (first_contact is None and t > 3 * task.approach_duration):
             break
         t = round(t + SAMPLE_PERIOD, 9)
-        sim.advance_to(t)
+        if not sim.advance_to(t):  # the goal monitor ended the run: sample that step, stop
+            t = sim.context.get_time()
     wall = time.perf_counter() - wall0
     parts.controller.close()  # its worker and helper processes (the Diagram may outlive it)
     if bar is not None:
@@ -194,6 +200,24 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     result["decisions"] = decision_mode
     result["series"] = dc.asdict(series)
     return result
+
+
+def goal_reached_monitor(system, pose_port, goal_xy, success_axis: str,
+                         success_distance: float):
+    """A `Simulator` monitor that ends the run at the first step whose object pose (the
+    ground truth `pose_port`, [x, y, yaw] in the hand frame, m) is within `success_distance`
+    (m) of `goal_xy` on `success_axis` (`goal_errors`). The station steps every
+    `plant.time_step` (2 ms), so an object cannot pass the band unseen, which the 0.1 s
+    samples alone allow above 20 mm/s."""
+    goal = np.asarray(goal_xy, float)
+
+    def monitor(root_context):
+        xy = np.asarray(pose_port.Eval(root_context))[:2]
+        if goal_errors(xy, goal, success_axis)[0] < success_distance:
+            return EventStatus.ReachedTermination(system, "the object reached the goal")
+        return EventStatus.DidNothing()
+
+    return monitor
 
 
 def _seeded(scenario: Scenario, seed: int | None) -> Scenario:

@@ -12,7 +12,7 @@ On the hardware interface there is no plant and `StationSimulator` simply advanc
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import Simulator, SimulatorStatus
 
 from drake_hand.hand.plant import JOINT_NAMES
 from drake_hand.station.station import STATION_NAME, station_plant
@@ -64,12 +64,18 @@ class StationSimulator:
                 self.brake_changes += 1
         return cmd
 
-    def advance_to(self, t_final: float, callback=None) -> None:
-        """Advances to `t_final` in brake-update steps; `callback(t)` after each step."""
+    def advance_to(self, t_final: float, callback=None) -> bool:
+        """Advances to `t_final` in brake-update steps; `callback(t)` after each step.
+
+        Returns False when the simulator's monitor ended the run first (the context then holds
+        the step at which it did), else True."""
         t = self.context.get_time()
         while t < t_final - 1e-12:
             t = min(t_final, (np.floor(t / self.period + 1e-9) + 1) * self.period)
             self.apply_brakes()
-            self.simulator.AdvanceTo(t)
+            status = self.simulator.AdvanceTo(t)
+            if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
+                return False
             if callback is not None:
                 callback(t)
+        return True
