@@ -6,7 +6,9 @@
 - `controller_stalled`: the estimate was good, and the object moved less than `stall_mm` over
   the last `stall_window_s` seconds (the controller kept working without moving it);
 - `controller_overshoot`: a good estimate, and the object ended past the goal (beyond it in x,
-  seen from the start; needs the result's `goal_xy`);
+  seen from the start; needs the result's `goal_xy`). With the success test at every
+  simulator step an object cannot cross the goal in x without succeeding, so on the `x`
+  success axis this names results recorded with the test on the 0.1 s samples only;
 - `controller_other`: a good estimate and a moving object at the end (a slow approach that
   ran out of time, or a trial cut short by `--duration`).
 Fiducial trials (ground truth plus noise) are never `estimate_lost`.
