@@ -9,9 +9,9 @@ import sys
 import numpy as np
 import pytest
 
-from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, EventStatus
 
+from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
 from drake_hand.experiments.trial import build_trial_diagram
 
 DOCUMENTED = ("hand.motor_position_command", "hand.brake_command")
@@ -222,3 +222,17 @@ def test_goal_monitor_catches_an_object_that_passes_the_goal_between_samples():
     t = sim.get_context().get_time()
     assert x == pytest.approx(-0.010 + 0.3 * (t - 0.002))
     assert abs(-0.010 + 0.3 * (t - 0.004) - goal[0]) > 0.001
+
+
+def test_station_simulator_stops_where_the_monitor_ends_the_run(scenario, harness_factory):
+    """`StationSimulator.advance_to` returns False at the plant step at which a monitor
+    reported termination (here: the first step at or after 53 ms), and True otherwise."""
+    h = harness_factory(scenario)
+    sim = h.sim.simulator
+    sim.set_monitor(lambda ctx: EventStatus.ReachedTermination(h.diagram, "test")
+                    if ctx.get_time() >= 0.053 else EventStatus.DidNothing())
+    assert h.sim.advance_to(0.1) is False
+    assert h.sim.context.get_time() == pytest.approx(0.054)  # plant steps of 2 ms
+    sim.clear_monitor()
+    assert h.sim.advance_to(0.1) is True
+    assert h.sim.context.get_time() == pytest.approx(0.1)
