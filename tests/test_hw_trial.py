@@ -164,3 +164,18 @@ def test_emulated_hardware_loop_moves_the_object(scenario, tmp_path):
     start = np.linalg.norm(np.asarray(scenario.object.initial_xy) - goal)
     est_xy = np.array(r["estimates"])[-1, 1:3]
     assert start - np.linalg.norm(est_xy - goal) >= 0.005, (est_xy, r["progress_mm"])
+
+
+def test_physics_records_the_object_at_every_brake_step(scenario):
+    """`drain_object_path` returns the object's ground truth at every 10 ms brake-update step
+    since the last call, with the simulated time, and empties the record."""
+    from drake_hand.emulation.sim_physics import SimulatedHandPhysics
+
+    physics = SimulatedHandPhysics(scenario)
+    physics.drain_object_path()
+    physics.step(0.1)
+    path = physics.drain_object_path()
+    np.testing.assert_allclose(path[:, 0], np.arange(1, 11) * 0.01, atol=1e-9)
+    np.testing.assert_allclose(path[:, 1:], np.tile(physics.object_pose()[:2], (10, 1)),
+                               atol=1e-4)  # the object rests in place
+    assert physics.drain_object_path().shape == (0, 3)

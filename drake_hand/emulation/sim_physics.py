@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import deque
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
@@ -57,6 +58,7 @@ class SimulatedHandPhysics:
         self.sim = StationSimulator(self.diagram, scenario)
         self.sim.initialize()
         self.plant = self.sim.plant
+        self._object_port = self.station.GetOutputPort("sim.object_pose")
         self._joints = [self.plant.GetJointByName(n) for n in JOINT_NAMES]
         self._motors = [self.plant.GetJointByName(n) for n in MOTOR_NAMES]
         self._dir = np.asarray(self.cfg.motor_directions, float)
@@ -70,6 +72,9 @@ class SimulatedHandPhysics:
         self._brakes = np.ones(6)
         self._torque = np.zeros(2, bool)
         self._limit_amps = np.full(2, sv.current_limit)
+        # (sim s, x m, y m) per brake-update step, the last minute's at most (nobody drains it
+        # in `drake-hand emulate`)
+        self._object_path: deque[tuple[float, float, float]] = deque(maxlen=6000)
         self._read_outputs()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -157,8 +162,15 @@ class SimulatedHandPhysics:
         return np.array([j.get_angle(pc) for j in self._motors])
 
     def _advance(self, t: float) -> None:
-        # the motor target (torque / current limit) is refreshed every brake-update step
-        self.sim.advance_to(t, callback=lambda _t: self._apply_inputs())
+        # the motor target (torque / current limit) is refreshed every brake-update step, and
+        # the object's ground truth recorded there for `drain_object_path`
+        def each_step(t_step: float) -> None:
+            self._apply_inputs()
+            xy = self._object_port.Eval(self.sim.station_context())[:2]
+            with self._lock:
+                self._object_path.append((t_step, float(xy[0]), float(xy[1])))
+
+        self.sim.advance_to(t, callback=each_step)
 
     def _read_outputs(self) -> None:
         pc = self.sim.plant_context()
@@ -225,3 +237,13 @@ class SimulatedHandPhysics:
         """[x, y, theta] of the simulated object (ground truth, as of the last step)."""
         with self._lock:
             return self._object.copy()
+
+    def drain_object_path(self) -> np.ndarray:
+        """The object's ground truth at every brake-update step (`plant.brake_update_period`,
+        10 ms) since the last call (at most the last 60 s), as rows (simulated s, x m, y m);
+        empty (0, 3) if none. A success test that reads only `object_pose` at its own rate could miss an object
+        passing through the goal between two reads."""
+        with self._lock:
+            path = list(self._object_path)
+            self._object_path.clear()
+        return np.asarray(path, float).reshape(-1, 3)

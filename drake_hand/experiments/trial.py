@@ -326,8 +326,13 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
     that judges the run (the task's success test, as `run_trial`'s) and ends it on success, or
     `PROGRESS_LINGER_S` after the object has come `stop_after_progress` m closer to the goal (a
     shorter check; the estimate, reported every 0.5 s, has caught up with a fast slide by then).
-    Returns `run_hardware_trial`'s dict plus `success`, `goal_distance_mm` (on the task's
-    success axis), `progress_mm` (how much closer to the goal the object came),
+    The success test reads the physics' object at every brake-update step (10 ms,
+    `SimulatedHandPhysics.drain_object_path`), so an object passing through the goal between
+    two of the driver's cycles is seen.
+    Returns `run_hardware_trial`'s dict plus `success`, `goal_reached_sim_time_s` (the
+    physics' simulated time of the first step within the success distance, or None),
+    `goal_distance_mm` (on the task's success axis, at the end), `progress_mm` (how much
+    closer to the goal the object came),
     `object_path` [(wall s, x, y)] of the true object, `t_contact` and `late_periods`.
     physics_nice: the emulator's physics thread's nice increment (`drake_hand.scheduling`)."""
     from drake_hand.emulation.rig import EmulatedRig
@@ -342,7 +347,10 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
 
     lags = []  # s, how far the emulator's physics was behind the wall clock at each check
 
+    at_goal = []  # simulated time of the first physics step within the success distance
+
     def reached() -> bool:
+        steps = rig.physics.drain_object_path()
         xy = rig.physics.object_pose()[:2]
         now = time.monotonic() - wall0
         path.append([now, *xy])
@@ -350,9 +358,13 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
         if (stop_after_progress is not None and not progressed_at
                 and start - np.linalg.norm(xy - goal) >= stop_after_progress):
             progressed_at.append(now)
+        inside = goal_errors(steps[:, 1:], goal, scenario.task.success_axis)[0] \
+            < scenario.task.success_distance
+        if inside.any() and not at_goal:
+            at_goal.append(float(steps[np.argmax(inside), 0]))
         if progressed_at and now >= progressed_at[0] + PROGRESS_LINGER_S:
             return True
-        return goal_errors(xy, goal, scenario.task.success_axis)[0] < scenario.task.success_distance
+        return bool(at_goal)
 
     def step():
         rig.driver.step()
@@ -373,8 +385,7 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
     finally:
         rig.close()
     xy = np.asarray(path[-1][1:])
-    r.update(success=bool(goal_errors(xy, goal, scenario.task.success_axis)[0]
-                          < scenario.task.success_distance),
+    r.update(success=bool(at_goal), goal_reached_sim_time_s=at_goal[0] if at_goal else None,
              progress_mm=float((start - np.linalg.norm(xy - goal)) * 1e3), object_path=path,
              late_periods=int(diag.late_periods), t_contact=float(diag.t_contact),
              physics_nice=int(physics_nice),
