@@ -238,6 +238,11 @@ class ControllerConfig:
     # "" = the same throughout; e.g. "lagged" costs less per step where only the ranking of
     # the samples' ends depends on it.
     rollout_contact_approximation_beyond_period: str = ""
+    # The approach's path to the preset grasp (hand/grasp.py, `approach_sequence`):
+    # "distal_first" (distal, middle, proximal stages) or "least_overlap" (over-curl, the distal
+    # joints to their limit first, where a kinematic sweep says it passes less deep into the
+    # object: a box reached by a hook short of the joint limits).
+    approach_path: str = "distal_first"
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
     # rollout_time_step; horizon * horizon_step is the lookahead (1.0 s). The controller
     # executes the plan's first 1 / (rate_hz * horizon_step) steps each period; with
@@ -710,6 +715,7 @@ def validate(s: Scenario) -> None:
     _positive("controller.stall_shortfall", c.stall_shortfall)
     _one_of("controller.rollout_contact_approximation", c.rollout_contact_approximation,
             ("sap", "similar", "lagged"))
+    _one_of("controller.approach_path", c.approach_path, ("distal_first", "least_overlap"))
     _one_of("controller.rollout_contact_approximation_beyond_period",
             c.rollout_contact_approximation_beyond_period, ("", "sap", "similar", "lagged"))
     _length("controller.rollout_planar_damping", c.rollout_planar_damping, 3)

@@ -41,6 +41,7 @@ BAD_SCENARIOS = [
     ("fingertip:\n  tof_spacing_deg: 10\n", "fingertip.tof_spacing_deg", "10"),
     ("fingertip:\n  tof_arc_tilt_deg: .inf\n", "fingertip.tof_arc_tilt_deg", "inf"),
     ("fingertip:\n  tof_spacing_deg: wide\n", "fingertip.tof_spacing_deg", "wide"),
+    ("controller:\n  approach_path: shortest\n", "controller.approach_path", "shortest"),
 ]
 
 

@@ -102,3 +102,44 @@ def test_box_grasp_keeps_each_pad_on_its_own_side_when_the_far_face_is_out_of_re
     x, half = s.object.initial_xy[0], s.object.shape.size[0] / 2
     assert abs(x) + half > 0.082  # the case: the far face beyond the hook's reach
     assert c[0][0] < x - half and c[1][0] > x + half  # on the -x and +x sides
+
+
+@pytest.mark.parametrize("seed,over_curl", [(17, True), (7, False), (0, False)])
+def test_least_overlap_approach_over_curls_only_where_it_clears_the_box_corner(seed, over_curl):
+    """Generalization tuning seeds: box 17's far finger reaches its face as a hook short of the
+    joint limits (middle 1.33 rad), and curling the distal joints to their limit first takes
+    its pad past the top far corner at the grasp's own squeeze (2.1-2.3 mm deep instead of
+    4.7 mm); box 7's hook is at the limits, where no path of the finger avoids the corner, and
+    the cylinder of seed 0 is reached cleanly distal first (over-curl would pass 3.8 mm into
+    it): both keep distal-first. The chosen steps end at the grasp."""
+    from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
+    from drake_hand.hand.grasp import (
+        approach_overlap,
+        approach_sequence,
+        approach_stages,
+        brake_sequence_to,
+        motor_angles_for,
+    )
+    from drake_hand.hand.hand_sdf import JOINT_UPPER_LIMIT
+
+    s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
+    q = preset_grasp(s)
+    plain = approach_overlap(s, approach_stages(q))
+    curled = approach_overlap(s, approach_stages(q, over_curl=True))
+    assert (curled < plain - 0.0005) == over_curl, (plain, curled)
+    s.controller.approach_path = "least_overlap"
+    steps = approach_sequence(s, q)
+    np.testing.assert_allclose(steps[-1][0], motor_angles_for(s, q))
+    if over_curl:
+        assert task["shape"] == "box" and len(steps) == 4
+        assert plain > 0.004 and curled < 0.0025
+        first = np.zeros(6)
+        first[[2, 5]] = JOINT_UPPER_LIMIT
+        np.testing.assert_allclose(steps[0][0], motor_angles_for(s, first))
+        np.testing.assert_array_equal(steps[0][1], [1, 1, 0, 1, 1, 0])
+    else:
+        expected = brake_sequence_to(s, q)
+        assert len(steps) == len(expected) == 3
+        for (m, b), (m2, b2) in zip(steps, expected):
+            np.testing.assert_array_equal(m, m2)
+            np.testing.assert_array_equal(b, b2)

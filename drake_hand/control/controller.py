@@ -6,9 +6,10 @@ Outputs: motor_position_command (2, rad), brake_command (6, 0/1),
          diagnostics (abstract, `ControllerDiagnostics`), predicted_object_displacement (2, m).
 
 Phases (`ControllerDiagnostics.phase`):
-  0 APPROACH: from all joints at zero, follow brake_sequence_to(preset_grasp(initial pose)),
-    one joint per finger per stage (after 0.2 s; each stage lasts its motor move at the servos'
-    profile velocity plus `stage_settle`; the timing of station/scripted.py).
+  0 APPROACH: from all joints at zero, follow approach_sequence(preset_grasp(initial pose)),
+    one joint per finger per stage, on the path `controller.approach_path` (after 0.2 s; each
+    stage lasts its motor move at the servos' profile velocity plus `stage_settle`; the timing
+    of station/scripted.py).
   1 CLOSE: with the last stage's joints free, wind each finger's spool slowly until its pad
     touches the object (kinematic check: measured joints + estimated object pose, pad_gaps), at
     most `close_timeout` s.
@@ -66,7 +67,7 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 from drake_hand.control.mppi import HybridMPPI, MPPIParams, shift
 from drake_hand.control.rollout import BRAKE_CONFIGS, NUM_CONFIGS, RolloutEngine
 from drake_hand.hand.grasp import (
-    brake_sequence_to,
+    approach_sequence,
     motor_angles_for,
     preset_grasp,
     stage_durations,
@@ -198,7 +199,7 @@ class HybridMPPIController(LeafSystem):
         self._seed = c.seed
         self._kin = FingertipKinematics.make(scenario)
         q_grasp = preset_grasp(scenario, kin=self._kin)
-        self._approach = brake_sequence_to(scenario, q_grasp)
+        self._approach = approach_sequence(scenario, q_grasp)
         durations = stage_durations(scenario, self._approach, settle=stage_settle)
         self._stage_starts = 0.2 + np.concatenate([[0.0], np.cumsum(durations)])
         self._close_rate = close_rate

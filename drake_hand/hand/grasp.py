@@ -3,7 +3,8 @@ model and brake sequencing.
 
 With one tendon per finger, a joint configuration is reached by sequencing the brakes: free one
 joint per finger at a time, and wind the spool until that joint reaches its target; the tendon
-then holds it (`motor_angles_for`, `brake_sequence_to`, `stage_durations`).
+then holds it (`motor_angles_for`, `brake_sequence_to`, `stage_durations`). The approach's
+path to the grasp: `approach_sequence`.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
+from drake_hand.hand.hand_sdf import JOINT_UPPER_LIMIT
 from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, pad_gaps, planar_radius
 from drake_hand.scenario import Box, Scenario
 
@@ -72,7 +74,8 @@ def preset_grasp(scenario: Scenario, xy=None, squeeze: float = 0.002,
     for q0 in (np.full(3, 0.4), np.array([0.2, 0.5, 0.9]), np.array([0.6, 0.4, 0.2]),
                np.array([0.9, 0.2, 0.2])):
         for q1 in (np.full(3, 0.4), np.array([0.2, 0.5, 0.9]), np.array([0.9, 0.2, 0.2])):
-            r = least_squares(residual, np.concatenate([q0, q1]), bounds=(0.0, np.pi / 2))
+            r = least_squares(residual, np.concatenate([q0, q1]),
+                              bounds=(0.0, JOINT_UPPER_LIMIT))
             if best is None or r.cost < best.cost:
                 best = r
     return best.x
@@ -92,14 +95,90 @@ def brake_sequence_to(scenario: Scenario, q_target, q_start=None, order=(2, 1, 0
     curls the fingertips before the proximal joints swing them onto the object, so the pads
     arrive along their normals instead of sweeping across the object."""
     q_target = np.asarray(q_target, float)
+    return brake_sequence_along(scenario, [(i, q_target[[i, 3 + i]]) for i in order], q_start)
+
+
+def brake_sequence_along(scenario: Scenario, stages, q_start=None):
+    """Steps [(motor (2,), brakes (6,))] through `stages` [(joint index i in a finger, the
+    targets (2,) of joint i of the left and right finger, rad)], one stage per step with
+    joint i of both fingers free."""
     q = np.zeros(6) if q_start is None else np.asarray(q_start, float).copy()
     steps = []
-    for i in order:
-        q[[i, 3 + i]] = q_target[[i, 3 + i]]
+    for i, targets in stages:
+        q[[i, 3 + i]] = targets
         brakes = np.ones(6)
         brakes[[i, 3 + i]] = 0
         steps.append((motor_angles_for(scenario, q), brakes))
     return steps
+
+
+def approach_stages(q_grasp, over_curl: bool = False) -> list:
+    """The approach's stages [(joint index in a finger, (2,) targets)] to the grasp q_grasp
+    (6,): distal, middle, proximal (`brake_sequence_to`'s order); with over_curl the distal
+    joints first curl to their limit, so that the middle joint swings a tighter fingertip,
+    and open to their grasp angle before the proximal stage. A box far face that the far
+    finger reaches as a hook short of its joint limits is then reached without the pad
+    passing through the top far corner (docs/analysis/box_stall/README.md)."""
+    q = np.asarray(q_grasp, float)
+    pair = lambda i: q[[i, 3 + i]]  # noqa: E731
+    if over_curl:
+        return [(2, np.full(2, JOINT_UPPER_LIMIT)), (1, pair(1)), (2, pair(2)), (0, pair(0))]
+    return [(2, pair(2)), (1, pair(1)), (0, pair(0))]
+
+
+def approach_overlap(scenario: Scenario, stages, samples_per_stage: int = 40) -> float:
+    """The deepest overlap (m, >= 0) of a finger link with the object at its initial pose while
+    the joints move through `stages` from zero, sampled `samples_per_stage` times per stage
+    (SceneGraph signed distances; the palm plate and the table left out)."""
+    from drake_hand.hand.plant import make_hand_plant
+
+    plant, scene_graph, h, diagram = make_hand_plant(scenario)
+    context = diagram.CreateDefaultContext()
+    pc = plant.GetMyMutableContextFromRoot(context)
+    query_port = scene_graph.get_query_output_port()
+    sgc = scene_graph.GetMyContextFromRoot(context)
+    inspector = scene_graph.model_inspector()
+    object_frame = plant.GetBodyFrameIdOrThrow(h.object_body.index())
+    finger_frames = {plant.GetBodyFrameIdOrThrow(plant.GetBodyByName(f"{side}_{link}", h.hand)
+                                                 .index())
+                     for side in ("left", "right") for link in ("link0", "link1", "tip")}
+
+    def depth(q6) -> float:
+        for joint, v in zip(h.joints, q6):
+            joint.set_angle(pc, float(v))
+        deepest = 0.0
+        for pair in query_port.Eval(sgc).ComputeSignedDistancePairwiseClosestPoints(0.02):
+            frames = {inspector.GetFrameId(pair.id_A), inspector.GetFrameId(pair.id_B)}
+            if object_frame in frames and frames & finger_frames:
+                deepest = max(deepest, -pair.distance)
+        return deepest
+
+    q = np.zeros(6)
+    deepest = 0.0
+    for i, targets in stages:
+        start = q[[i, 3 + i]].copy()
+        for t in np.linspace(0.0, 1.0, samples_per_stage + 1)[1:]:
+            q[[i, 3 + i]] = start + t * (np.asarray(targets) - start)
+            deepest = max(deepest, depth(q))
+    return deepest
+
+
+# m: over-curl is taken where it passes this much less deep into the object than distal-first
+OVER_CURL_GAIN = 0.0005
+
+
+def approach_sequence(scenario: Scenario, q_grasp):
+    """The controller's approach steps [(motor (2,), brakes (6,))] to q_grasp, by
+    `controller.approach_path`: "distal_first" (`brake_sequence_to`), or "least_overlap":
+    over-curl (`approach_stages`) where its kinematic sweep passes at least OVER_CURL_GAIN
+    less deep into the object at its initial pose than distal-first's, else distal-first."""
+    stages = approach_stages(q_grasp)
+    if scenario.controller.approach_path == "least_overlap":
+        curled = approach_stages(q_grasp, over_curl=True)
+        if (approach_overlap(scenario, curled)
+                < approach_overlap(scenario, stages) - OVER_CURL_GAIN):
+            stages = curled
+    return brake_sequence_along(scenario, stages)
 
 
 def stage_durations(scenario: Scenario, steps, settle: float = 0.4) -> list[float]:

@@ -24,6 +24,8 @@ R_PAD = 0.030
 PALM_EDGE_Y = 0.0
 PALM_PLATE_THICKNESS = 0.02
 HAND_BASE_Y = -0.03
+# rad: every finger joint turns from 0 (extended, where its spring holds it) to this flexion.
+JOINT_UPPER_LIMIT = np.pi / 2
 
 
 def module_angles_deg(fingertip: FingertipConfig) -> list[float]:
@@ -158,7 +160,7 @@ def hand_sdf(fingertip: FingertipConfig | None = None) -> str:
       <parent>{parents[j]}</parent><child>{children[j]}</child>
       <axis>
         <xyz>{axis}</xyz>
-        <limit><lower>0</lower><upper>1.5707963267948966</upper><effort>0</effort><velocity>10</velocity></limit>
+        <limit><lower>0</lower><upper>{JOINT_UPPER_LIMIT!r}</upper><effort>0</effort><velocity>10</velocity></limit>
         <dynamics><damping>0.01</damping><spring_reference>-0.3</spring_reference><spring_stiffness>0.04</spring_stiffness></dynamics>
       </axis>
     </joint>''')
