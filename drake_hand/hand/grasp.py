@@ -14,6 +14,7 @@ from scipy.optimize import least_squares
 
 from drake_hand.hand.hand_sdf import JOINT_UPPER_LIMIT
 from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, pad_gaps, planar_radius
+from drake_hand.hand.plant import make_hand_plant
 from drake_hand.scenario import Box, Scenario
 
 
@@ -129,9 +130,7 @@ def approach_stages(q_grasp, over_curl: bool = False) -> list:
 def approach_overlap(scenario: Scenario, stages, samples_per_stage: int = 40) -> float:
     """The deepest overlap (m, >= 0) of a finger link with the object at its initial pose while
     the joints move through `stages` from zero, sampled `samples_per_stage` times per stage
-    (SceneGraph signed distances; the palm plate and the table left out)."""
-    from drake_hand.hand.plant import make_hand_plant
-
+    (SceneGraph signed distances between the object and the finger links)."""
     plant, scene_graph, h, diagram = make_hand_plant(scenario)
     context = diagram.CreateDefaultContext()
     pc = plant.GetMyMutableContextFromRoot(context)
