@@ -52,3 +52,20 @@ def test_pairs_by_seed_with_mcnemar_and_wilcoxon(tmp_path):
 def test_compare_cli_refuses_a_folder_without_trials(tmp_path):
     res = CliRunner().invoke(app, ["compare", str(tmp_path), str(tmp_path)])
     assert res.exit_code == 2 and "no trials/ folder" in res.output
+
+
+def test_fiducial_pairs_have_no_pose_error_but_the_other_tests(tmp_path):
+    """Fiducial trials record no pose error (None): the comparison pairs their successes,
+    goal distances and times, and reports the pose error as absent instead of failing."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    for k in range(6):
+        _write(a, k, True, None, 10.0 + k, 3.0 + k, sensing="fiducial")
+        _write(b, k, k > 0, None, 9.0 + k, 2.0 + k, sensing="fiducial")
+    r = paired_trials(a, b, sensing="fiducial")
+    assert r["a_side"]["avg_pose_error_mm_mean"] is None
+    assert r["wilcoxon"]["n"] == 0 and "p" not in r["wilcoxon"]
+    assert r["goal_distance"]["b_lower_in"] == 6
+    assert r["execution_time_both_successful"]["n"] == 5
+    out = CliRunner().invoke(app, ["compare", str(a), str(b), "--sensing", "fiducial"])
+    assert out.exit_code == 0, out.output
+    assert "pose error mean n/a" in out.output

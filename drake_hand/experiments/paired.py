@@ -6,8 +6,8 @@ comparison rests on paired tests over many seeds:
 
 - success: counts, and McNemar's exact test on the discordant pairs (seeds where exactly one
   side succeeded; `scipy.stats.binomtest` with p = 1/2, two-sided);
-- average pose error and final goal distance over all pairs, execution time over the pairs in
-  which both succeeded: the Wilcoxon signed-rank test (`scipy.stats.wilcoxon`, two-sided);
+- average pose error (none in fiducial mode) and final goal distance over all pairs, execution
+  time over the pairs in which both succeeded: the Wilcoxon signed-rank test (`scipy.stats.wilcoxon`, two-sided);
 - per side: where the failures came from (`failures.failure_cause`), trials whose estimate was
   lost, and the estimator's beams on the object during manipulation.
 """
@@ -59,7 +59,7 @@ def paired_trials(dir_a, dir_b, sensing: str = "proximity") -> dict:
 
     def side(runs) -> dict:
         per_seed = {int(k): {"success": bool(runs[k]["success"]),
-                             "avg_pose_error_mm": float(runs[k]["avg_pose_error_mm"]),
+                             "avg_pose_error_mm": runs[k]["avg_pose_error_mm"],
                              "final_goal_distance_mm": runs[k]["final_goal_distance_mm"],
                              "execution_time_s": runs[k].get("execution_time_s"),
                              "cause": failure_cause(runs[k]),
@@ -69,7 +69,7 @@ def paired_trials(dir_a, dir_b, sensing: str = "proximity") -> dict:
         causes: dict = {}
         for r in rows:
             causes[r["cause"]] = causes.get(r["cause"], 0) + 1
-        errs = [r["avg_pose_error_mm"] for r in rows]
+        errs = [r["avg_pose_error_mm"] for r in rows if r["avg_pose_error_mm"] is not None]
         return {
             "successes": int(sum(r["success"] for r in rows)),
             "estimate_lost": int(sum(bool(runs[k].get("estimate_lost")) for k in seeds)),
@@ -88,8 +88,10 @@ def paired_trials(dir_a, dir_b, sensing: str = "proximity") -> dict:
     if only_a + only_b:
         mc["p"] = float(stats.binomtest(only_a, only_a + only_b, 0.5).pvalue)
     out["mcnemar_exact"] = mc
-    out["wilcoxon"] = _wilcoxon([a[k]["avg_pose_error_mm"] for k in seeds],
-                                [b[k]["avg_pose_error_mm"] for k in seeds], "mm")
+    estimated = [k for k in seeds if a[k]["avg_pose_error_mm"] is not None
+                 and b[k]["avg_pose_error_mm"] is not None]  # none in fiducial mode
+    out["wilcoxon"] = _wilcoxon([a[k]["avg_pose_error_mm"] for k in estimated],
+                                [b[k]["avg_pose_error_mm"] for k in estimated], "mm")
     out["goal_distance"] = _wilcoxon([a[k]["final_goal_distance_mm"] for k in seeds],
                                      [b[k]["final_goal_distance_mm"] for k in seeds], "mm")
     both = [k for k in seeds if a[k]["success"] and b[k]["success"]]
@@ -105,10 +107,11 @@ def summary_lines(r: dict) -> list[str]:
     for key, label in (("a_side", "A"), ("b_side", "B")):
         v = r[key]
         beams = v["beams_on_object_mean"]
+        err = v["avg_pose_error_mm_mean"]
         failures = ", ".join(f"{c} {k}" for c, k in sorted(v["causes"].items())
                              if c != "success") or "none"
         lines.append(f"{label} {r[key[0]]}: {v['successes']}/{n} successes (failures: {failures}),"
-                     f" pose error mean {v['avg_pose_error_mm_mean']:.2f} mm, estimate lost in "
+                     f" pose error mean {'n/a' if err is None else f'{err:.2f} mm'}, estimate lost in "
                      f"{v['estimate_lost']}, beams on the object "
                      f"{'n/a' if beams is None else f'{beams:.2f}'} of 8")
     mc = r["mcnemar_exact"]
