@@ -114,7 +114,7 @@ def test_least_overlap_approach_over_curls_only_where_it_clears_the_box_corner(s
     it): both keep distal-first. The chosen steps end at the grasp."""
     from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
     from drake_hand.hand.grasp import (
-        approach_overlap,
+        approach_overlaps,
         approach_sequence,
         approach_stages,
         brake_sequence_to,
@@ -124,8 +124,7 @@ def test_least_overlap_approach_over_curls_only_where_it_clears_the_box_corner(s
 
     s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
     q = preset_grasp(s)
-    plain = approach_overlap(s, approach_stages(q))
-    curled = approach_overlap(s, approach_stages(q, over_curl=True))
+    plain, curled = approach_overlaps(s, [approach_stages(q), approach_stages(q, over_curl=True)])
     assert (curled < plain - 0.0005) == over_curl, (plain, curled)
     s.controller.approach_path = "least_overlap"
     steps = approach_sequence(s, q)

@@ -241,8 +241,8 @@ class SimulatedHandPhysics:
     def drain_object_path(self) -> np.ndarray:
         """The object's ground truth at every brake-update step (`plant.brake_update_period`,
         10 ms) since the last call (at most the last 60 s), as rows (simulated s, x m, y m);
-        empty (0, 3) if none. A success test that reads only `object_pose` at its own rate could miss an object
-        passing through the goal between two reads."""
+        empty (0, 3) if none. A success test that reads only `object_pose` at its own rate
+        could miss an object passing through the goal between two reads."""
         with self._lock:
             path = list(self._object_path)
             self._object_path.clear()

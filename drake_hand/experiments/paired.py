@@ -7,7 +7,8 @@ comparison rests on paired tests over many seeds:
 - success: counts, and McNemar's exact test on the discordant pairs (seeds where exactly one
   side succeeded; `scipy.stats.binomtest` with p = 1/2, two-sided);
 - average pose error (none in fiducial mode) and final goal distance over all pairs, execution
-  time over the pairs in which both succeeded: the Wilcoxon signed-rank test (`scipy.stats.wilcoxon`, two-sided);
+  time over the pairs in which both succeeded: the Wilcoxon signed-rank test
+  (`scipy.stats.wilcoxon`, two-sided);
 - per side: where the failures came from (`failures.failure_cause`), trials whose estimate was
   lost, and the estimator's beams on the object during manipulation.
 """
@@ -111,8 +112,8 @@ def summary_lines(r: dict) -> list[str]:
         failures = ", ".join(f"{c} {k}" for c, k in sorted(v["causes"].items())
                              if c != "success") or "none"
         lines.append(f"{label} {r[key[0]]}: {v['successes']}/{n} successes (failures: {failures}),"
-                     f" pose error mean {'n/a' if err is None else f'{err:.2f} mm'}, estimate lost in "
-                     f"{v['estimate_lost']}, beams on the object "
+                     f" pose error mean {'n/a' if err is None else f'{err:.2f} mm'}, estimate "
+                     f"lost in {v['estimate_lost']}, beams on the object "
                      f"{'n/a' if beams is None else f'{beams:.2f}'} of 8")
     mc = r["mcnemar_exact"]
     lines.append(f"success, McNemar exact: only A {mc['only_a_succeeded']}, only B "

@@ -127,10 +127,10 @@ def approach_stages(q_grasp, over_curl: bool = False) -> list:
     return [(2, pair(2)), (1, pair(1)), (0, pair(0))]
 
 
-def approach_overlap(scenario: Scenario, stages, samples_per_stage: int = 40) -> float:
-    """The deepest overlap (m, >= 0) of a finger link with the object at its initial pose while
-    the joints move through `stages` from zero, sampled `samples_per_stage` times per stage
-    (SceneGraph signed distances between the object and the finger links)."""
+def finger_overlap(scenario: Scenario):
+    """A function q6 (6,) rad -> the deepest overlap (m, >= 0) of a finger link with the object
+    at its initial pose, from SceneGraph signed distances between the object and the finger
+    links (one hand plant, built here, for all its calls)."""
     plant, scene_graph, h, diagram = make_hand_plant(scenario)
     context = diagram.CreateDefaultContext()
     pc = plant.GetMyMutableContextFromRoot(context)
@@ -152,14 +152,25 @@ def approach_overlap(scenario: Scenario, stages, samples_per_stage: int = 40) ->
                 deepest = max(deepest, -pair.distance)
         return deepest
 
-    q = np.zeros(6)
-    deepest = 0.0
-    for i, targets in stages:
-        start = q[[i, 3 + i]].copy()
-        for t in np.linspace(0.0, 1.0, samples_per_stage + 1)[1:]:
-            q[[i, 3 + i]] = start + t * (np.asarray(targets) - start)
-            deepest = max(deepest, depth(q))
-    return deepest
+    return depth
+
+
+def approach_overlaps(scenario: Scenario, stage_lists, samples_per_stage: int = 40) -> list:
+    """For each stage list of `stage_lists`, the deepest finger-object overlap (m, >= 0,
+    `finger_overlap`) while the joints move through its stages from zero, sampled
+    `samples_per_stage` times per stage."""
+    depth = finger_overlap(scenario)
+    out = []
+    for stages in stage_lists:
+        q = np.zeros(6)
+        deepest = 0.0
+        for i, targets in stages:
+            start = q[[i, 3 + i]].copy()
+            for t in np.linspace(0.0, 1.0, samples_per_stage + 1)[1:]:
+                q[[i, 3 + i]] = start + t * (np.asarray(targets) - start)
+                deepest = max(deepest, depth(q))
+        out.append(deepest)
+    return out
 
 
 # m: over-curl is taken where it passes this much less deep into the object than distal-first
@@ -174,8 +185,8 @@ def approach_sequence(scenario: Scenario, q_grasp):
     stages = approach_stages(q_grasp)
     if scenario.controller.approach_path == "least_overlap":
         curled = approach_stages(q_grasp, over_curl=True)
-        if (approach_overlap(scenario, curled)
-                < approach_overlap(scenario, stages) - OVER_CURL_GAIN):
+        plain_depth, curled_depth = approach_overlaps(scenario, [stages, curled])
+        if curled_depth < plain_depth - OVER_CURL_GAIN:
             stages = curled
     return brake_sequence_along(scenario, stages)
 

@@ -1,7 +1,7 @@
 """Today's approach (distal, middle, proximal) against over-curl (the distal joints to their
 limit first, then middle, distal back to the grasp, proximal) for every box or cylinder start of
 the generalization tuning seeds: the deepest finger-object overlap along each
-(`drake_hand.hand.grasp.approach_overlap`, both fingers moving as in the controller's stages).
+(`drake_hand.hand.grasp.approach_overlaps`, both fingers moving as in the controller's stages).
 
     python docs/analysis/box_stall/overcurl_sweep.py 0:100 [box|cylinder]
 """
@@ -10,7 +10,7 @@ import sys
 import numpy as np
 
 from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
-from drake_hand.hand.grasp import approach_overlap, approach_stages, preset_grasp
+from drake_hand.hand.grasp import approach_overlaps, approach_stages, preset_grasp
 from drake_hand.scenario import load_scenario
 
 a, b = (int(v) for v in sys.argv[1].split(":"))
@@ -23,12 +23,12 @@ for seed in range(a, b):
     if task["shape"] != want:
         continue
     q = preset_grasp(sc)
-    squeeze = approach_overlap(sc, [(i, q[[i, 3 + i]]) for i in (2, 1, 0)], samples_per_stage=1)
-    today = approach_overlap(sc, approach_stages(q))
-    curled = approach_overlap(sc, approach_stages(q, over_curl=True))
+    (squeeze,) = approach_overlaps(sc, [approach_stages(q)], samples_per_stage=1)
+    today, curled = approach_overlaps(sc, [approach_stages(q), approach_stages(q, over_curl=True)])
     rows.append((seed, today, curled, squeeze))
-    print(f"seed {seed:3d}: at the stage ends {squeeze * 1e3:4.1f} mm; deepest today {today * 1e3:5.1f} mm, "
-          f"over-curl {curled * 1e3:5.1f} mm; middle joints {q[1]:.2f} / {q[4]:.2f} rad", flush=True)
+    print(f"seed {seed:3d}: at the stage ends {squeeze * 1e3:4.1f} mm; deepest today "
+          f"{today * 1e3:5.1f} mm, over-curl {curled * 1e3:5.1f} mm; middle joints "
+          f"{q[1]:.2f} / {q[4]:.2f} rad", flush=True)
 r = np.array(rows)
 print(f"{len(r)} {want} starts: deepest today median {np.median(r[:, 1]) * 1e3:.1f} mm, over-curl "
       f"{np.median(r[:, 2]) * 1e3:.1f} mm; over-curl at least 0.5 mm shallower on "

@@ -1,7 +1,8 @@
 """Is there any path of the far finger from the open hand to the preset grasp that passes no
 deeper into the box than the grasp itself? A bottleneck (minimax overlap) search over a grid
 of the far finger's three joint angles (the near finger open), 26-connected moves (joints moving
-together), SceneGraph signed distances; the palm plate and the table left out.
+together), SceneGraph signed distances between the object and the finger links
+(`drake_hand.hand.grasp.finger_overlap`).
 
     python docs/analysis/box_stall/path_search.py SEED [GRID_STEP_RAD=0.08]
 """
@@ -12,9 +13,8 @@ import sys
 import numpy as np
 
 from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
-from drake_hand.hand.grasp import preset_grasp
+from drake_hand.hand.grasp import finger_overlap, preset_grasp
 from drake_hand.hand.hand_sdf import JOINT_UPPER_LIMIT
-from drake_hand.hand.plant import make_hand_plant
 from drake_hand.scenario import load_scenario
 
 seed = int(sys.argv[1])
@@ -23,25 +23,13 @@ step = float(sys.argv[2]) if len(sys.argv) > 2 else 0.08
 sc, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
 q_grasp = preset_grasp(sc)
 far = 0 if sc.object.initial_xy[0] < 0 else 1  # the finger on the object's side pushes it across
-plant, sg, h, diagram = make_hand_plant(sc)
-ctx = diagram.CreateDefaultContext()
-pc = plant.GetMyMutableContextFromRoot(ctx)
-sgc = sg.GetMyContextFromRoot(ctx)
-inspector = sg.model_inspector()
-object_frame = plant.GetBodyFrameIdOrThrow(h.object_body.index())
+overlap = finger_overlap(sc)
 
 
 def depth(q_far) -> float:
     q = np.zeros(6)
     q[3 * far:3 * far + 3] = q_far
-    for joint, v in zip(h.joints, q):
-        joint.set_angle(pc, float(v))
-    deepest = 0.0
-    for p in sg.get_query_output_port().Eval(sgc).ComputeSignedDistancePairwiseClosestPoints(0.02):
-        frames = {inspector.GetFrameId(p.id_A), inspector.GetFrameId(p.id_B)}
-        if object_frame in frames and "palm" not in inspector.GetName(p.id_A) + inspector.GetName(p.id_B):
-            deepest = max(deepest, -p.distance)
-    return deepest
+    return overlap(q)
 
 
 target = q_grasp[3 * far:3 * far + 3]
