@@ -1,0 +1,92 @@
+"""Where the proximity filter's pose error comes from, read off recorded trials' series (0.1 s
+samples of the true and estimated object position after first contact):
+
+1. the error while the object is still (planar speed below 2 mm/s) against while it moves
+   (above 5 mm/s);
+2. the estimate's x error against the object's x velocity (a lag shows as an error opposite
+   to the velocity that grows with it; "delay" = -mean error / mean velocity);
+3. in the realistic world, the signed error while still, against the fields drawn for the
+   trial (Spearman): a sensing bias shows as a shift with the cone or the object's scale.
+
+Each is computed on the evaluation seeds and on tuning seeds separately: a finding that is
+real shows in both.
+
+    python docs/analysis/pose_error_anatomy.py
+"""
+
+import glob
+import json
+
+import numpy as np
+from scipy.stats import spearmanr
+
+SETS = {
+    "nominal, evaluation 10000-10029":
+        "docs/results/step_success/three_modes_nominal/trials/proximity_*.json",
+    "realistic, evaluation 10000-10029":
+        "docs/results/step_success/three_modes_realistic/trials/proximity_*.json",
+    "realistic, tuning 0-14":
+        "docs/results/motion_noise/real_tune_base/trials/proximity_*.json",
+    "realistic without the range offsets, tuning 0-14":
+        "docs/results/realistic_ablation/no_offset/trials/proximity_*.json",
+}
+STILL, MOVING = 0.002, 0.005  # m/s, planar speed of the true object
+SPEED_BINS = ((-np.inf, -2), (-2, 2), (2, 5), (5, 10), (10, 20), (20, 40), (40, np.inf))  # mm/s
+FIELDS = ("tof_cone_half_angle_deg", "object_scale", "tof_noise_std_mm", "tof_glitch_probability",
+          "table_friction", "pad_friction", "object_mass", "servo_current_limit")
+
+
+def samples(trial):
+    """(err (n, 2) mm, speed (n,) m/s, vx (n,) m/s) at the samples after first contact that
+    have an estimate and a central-difference velocity."""
+    s = trial["series"]
+    t, true, est = np.array(s["t"]), np.array(s["true_xy"]), np.array(s["est_xy"])
+    v = np.full(true.shape, np.nan)
+    v[1:-1] = (true[2:] - true[:-2]) / (t[2:] - t[:-2])[:, None]
+    ok = (np.all(np.isfinite(est), axis=1) & np.all(np.isfinite(v), axis=1)
+          & (t >= (trial["first_contact_time_s"] or 0.0)))
+    return (est[ok] - true[ok]) * 1e3, np.linalg.norm(v[ok], axis=1), v[ok, 0]
+
+
+def main() -> None:
+    for name, pattern in SETS.items():
+        trials = [json.load(open(f)) for f in sorted(glob.glob(pattern))]
+        if not trials:
+            print(f"{name}: no trials at {pattern}")
+            continue
+        per = [samples(t) for t in trials]
+        err = np.concatenate([p[0] for p in per])
+        speed = np.concatenate([p[1] for p in per])
+        vx = np.concatenate([p[2] for p in per]) * 1e3
+        still, moving = speed < STILL, speed > MOVING
+        e = np.linalg.norm(err, axis=1)
+        print(f"{name}: {len(trials)} trials, {len(e)} samples")
+        print(f"  error: all {e.mean():.2f} mm; still {e[still].mean():.2f} mm "
+              f"({still.mean():.0%} of samples); moving {e[moving].mean():.2f} mm "
+              f"({moving.mean():.0%}); mean signed (x, y) {err[:, 0].mean():+.2f}, "
+              f"{err[:, 1].mean():+.2f} mm")
+        print("  x error by x velocity (mm/s): n, mean x error (mm), delay (ms)")
+        for lo, hi in SPEED_BINS:
+            sel = (vx >= lo) & (vx < hi)
+            if sel.sum() < 5:
+                continue
+            delay = (-err[sel, 0].mean() / vx[sel].mean() * 1e3 if abs(vx[sel].mean()) > 2
+                     else np.nan)
+            print(f"    [{lo:>5}, {hi:>5}): {sel.sum():5d}  {err[sel, 0].mean():+.2f}  "
+                  f"{delay:5.0f}")
+        share = (e[speed > 0.02].sum() / e.sum())
+        print(f"  samples faster than 20 mm/s: {np.mean(speed > 0.02):.1%} of samples, "
+              f"{share:.0%} of the summed error")
+        if "world" in trials[0] and trials[0]["world"]:
+            ex = np.array([p[0][p[1] < STILL, 0].mean() for p in per])
+            ey = np.array([p[0][p[1] < STILL, 1].mean() for p in per])
+            print(f"  signed error while still, per trial: x {ex.mean():+.2f} +- {ex.std(ddof=1):.2f}"
+                  f", y {ey.mean():+.2f} +- {ey.std(ddof=1):.2f} mm; Spearman against the draws:")
+            for field in FIELDS:
+                x = np.array([t["world"][field] for t in trials])
+                (rx, px), (ry, py) = spearmanr(x, ex), spearmanr(x, ey)
+                print(f"    {field:26s} x: rho {rx:+.2f} p {px:.3f}   y: rho {ry:+.2f} p {py:.3f}")
+
+
+if __name__ == "__main__":
+    main()
