@@ -177,6 +177,11 @@ class EstimatorConfig:
     # takes the MPPI's predicted displacement for its chosen plan, which its coarse rollouts
     # overestimate where friction holds the object (a 4 mm bias in stalls, docs/hand_design.md).
     motion_model: str = "replay"
+    # The replay's finger joints follow the measured joint path by an implicit PD of these
+    # gains (N m / rad, N m s / rad; effort limit 5 N m): [20, 0.5] lets a finger that pushes
+    # the object fall behind the path, so the replay moves the object about half as far as the
+    # station does (docs/realistic_world.md, "The motion model's fingers").
+    motion_finger_gains: list[float] = dc.field(default_factory=lambda: [20.0, 0.5])
     # Beyond the paper, a mixture that can say "it did not move": at an update that moves the
     # object, a share of the particles stays put (the object held by friction) and the rest
     # takes the displacement. "none" (the paper's): every particle moves; "fixed": a share
@@ -699,6 +704,11 @@ def validate(s: Scenario) -> None:
         raise ScenarioError(f"estimator.resample_ess_fraction must be in (0, 1], got {e.resample_ess_fraction}")
     _length("estimator.initial_std", e.initial_std, 3)
     _length("estimator.motion_noise_std", e.motion_noise_std, 3)
+    _length("estimator.motion_finger_gains", e.motion_finger_gains, 2)
+    if not all(math.isfinite(g) and g >= 0 for g in e.motion_finger_gains) or not any(
+            e.motion_finger_gains):
+        raise ScenarioError("estimator.motion_finger_gains must be two finite gains >= 0, not "
+                            f"both 0, got {e.motion_finger_gains}")
     c = s.controller
     _positive("controller.rate_hz", c.rate_hz)
     if c.samples < 9:

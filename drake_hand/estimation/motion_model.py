@@ -56,8 +56,9 @@ class ObjectMotionModel:
             still_threshold = 1.5 * 2.0 * np.pi / 2 ** scenario.encoders.bits
         self.still_threshold = float(still_threshold)
         builder = DiagramBuilder()
-        plant, scene_graph, h = add_hand_plant(builder, scenario, time_step=self.time_step,
-                                               finger_position_control=True)
+        plant, scene_graph, h = add_hand_plant(
+            builder, scenario, time_step=self.time_step, finger_position_control=True,
+            finger_gains=scenario.estimator.motion_finger_gains)
         _remove_non_contact_geometry(plant, scene_graph)
         self.diagram = builder.Build()
         self.plant, self.handles = plant, h
