@@ -11,11 +11,14 @@ samples of the true and estimated object position after first contact):
 Each is computed on the evaluation seeds and on tuning seeds separately: a finding that is
 real shows in both.
 
-    python docs/analysis/pose_error_anatomy.py
+    python docs/analysis/pose_error_anatomy.py [DIR ...]
+
+With directories (experiment outputs), those runs' proximity trials instead of the four sets.
 """
 
 import glob
 import json
+import sys
 
 import numpy as np
 from scipy.stats import spearmanr
@@ -49,7 +52,9 @@ def samples(trial):
 
 
 def main() -> None:
-    for name, pattern in SETS.items():
+    sets = ({d: f"{d.rstrip('/')}/trials/proximity_*.json" for d in sys.argv[1:]}
+            if len(sys.argv) > 1 else SETS)
+    for name, pattern in sets.items():
         trials = [json.load(open(f)) for f in sorted(glob.glob(pattern))]
         if not trials:
             print(f"{name}: no trials at {pattern}")
