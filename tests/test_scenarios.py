@@ -45,6 +45,9 @@ def _write(tmp_path, text):
     ("controller: {rollout_contact_approximation: tamsi}",
      "controller.rollout_contact_approximation"),
     ("controller: {rollout_processes: 0}", "controller.rollout_processes"),
+    ("estimator: {motion_finger_gains: [-1.0, 0.5]}", "estimator.motion_finger_gains"),
+    ("estimator: {motion_finger_gains: [0.0, 0.0]}", "estimator.motion_finger_gains"),
+    ("estimator: {motion_finger_gains: [20.0]}", "estimator.motion_finger_gains"),
     ("controller: {horizon_step: 0.15, rollout_time_step: 0.1}", "controller.horizon_step"),
 ])
 def test_bad_scenario_input_names_the_field(tmp_path, text, field):
