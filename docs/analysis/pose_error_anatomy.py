@@ -3,9 +3,10 @@ samples of the true and estimated object position after first contact):
 
 1. the error while the object is still (planar speed below 2 mm/s) against while it moves
    (above 5 mm/s);
-2. the estimate's x error against the object's x velocity (a lag shows as an error opposite
+2. the error while still by the number of beams that end on the object at the estimate;
+3. the estimate's x error against the object's x velocity (a lag shows as an error opposite
    to the velocity that grows with it; "delay" = -mean error / mean velocity);
-3. in the realistic world, the signed error while still, against the fields drawn for the
+4. in the realistic world, the signed error while still, against the fields drawn for the
    trial (Spearman): a sensing bias shows as a shift with the cone or the object's scale.
 
 Each is computed on the evaluation seeds and on tuning seeds separately: a finding that is
@@ -40,15 +41,16 @@ FIELDS = ("tof_cone_half_angle_deg", "object_scale", "tof_noise_std_mm", "tof_gl
 
 
 def samples(trial):
-    """(err (n, 2) mm, speed (n,) m/s, vx (n,) m/s) at the samples after first contact that
-    have an estimate and a central-difference velocity."""
+    """(err (n, 2) mm, speed (n,) m/s, vx (n,) m/s, beams on the object (n,)) at the samples
+    after first contact that have an estimate and a central-difference velocity."""
     s = trial["series"]
     t, true, est = np.array(s["t"]), np.array(s["true_xy"]), np.array(s["est_xy"])
     v = np.full(true.shape, np.nan)
     v[1:-1] = (true[2:] - true[:-2]) / (t[2:] - t[:-2])[:, None]
     ok = (np.all(np.isfinite(est), axis=1) & np.all(np.isfinite(v), axis=1)
           & (t >= (trial["first_contact_time_s"] or 0.0)))
-    return (est[ok] - true[ok]) * 1e3, np.linalg.norm(v[ok], axis=1), v[ok, 0]
+    beams = np.array(s["beams_on_object"], float)
+    return (est[ok] - true[ok]) * 1e3, np.linalg.norm(v[ok], axis=1), v[ok, 0], beams[ok]
 
 
 def main() -> None:
@@ -63,6 +65,7 @@ def main() -> None:
         err = np.concatenate([p[0] for p in per])
         speed = np.concatenate([p[1] for p in per])
         vx = np.concatenate([p[2] for p in per]) * 1e3
+        beams = np.concatenate([p[3] for p in per])
         still, moving = speed < STILL, speed > MOVING
         e = np.linalg.norm(err, axis=1)
         print(f"{name}: {len(trials)} trials, {len(e)} samples")
@@ -70,6 +73,9 @@ def main() -> None:
               f"({still.mean():.0%} of samples); moving {e[moving].mean():.2f} mm "
               f"({moving.mean():.0%}); mean signed (x, y) {err[:, 0].mean():+.2f}, "
               f"{err[:, 1].mean():+.2f} mm")
+        split = [f"{int(k)}: {e[still & (beams == k)].mean():.2f} mm ({np.sum(still & (beams == k))})"
+                 for k in np.unique(beams[still]) if np.sum(still & (beams == k)) > 20]
+        print(f"  error while still by beams on the object: {', '.join(split)}")
         print("  x error by x velocity (mm/s): n, mean x error (mm), delay (ms)")
         for lo, hi in SPEED_BINS:
             sel = (vx >= lo) & (vx < hi)

@@ -4,7 +4,10 @@ trials make while the object is still (docs/realistic_world.md).
 At the preset grasp with the object at x = -30, 0, +30 mm, the joints held (so the motion model
 predicts no displacement and only the random walk moves the particles), ToF readings from the
 station's ray caster with the given noise; the mean error of updates 50-150 of 150, two noise
-seeds per grasp, for the filter's random walk at 0.8 mm (the default) and smaller.
+seeds per grasp, for the filter's random walk at 0.8 mm (the default) and smaller. Then, at
+3.5 mm of noise and the default walk, the realistic world's sensing mismatches one at a time:
+a 6-degree cone (19 rays, nearest hit), the object 1.5 % larger or smaller than the filter's,
+per-sensor range offsets drawn from U(-3, 3) mm (four draws).
 
     python docs/analysis/still_grasp_floor.py
 """
@@ -16,7 +19,8 @@ import numpy as np
 from drake_hand.estimation.particle_filter import ParticleFilterEstimator
 from drake_hand.experiments.bench import GraspData
 from drake_hand.hand.grasp import preset_grasp
-from drake_hand.scenario import Scenario
+from drake_hand.scenario import Cylinder, Scenario
+from drake_hand.sensing.vl6180x import readings_from_distances
 
 GRASP_XS = (-0.03, 0.0, 0.03)  # m
 TOF_NOISE_MM = (1.5, 3.5)  # the nominal world's, and the middle of the realistic range
@@ -24,12 +28,18 @@ WALKS_M = (0.0008, 0.0004, 0.0002, 0.0001)
 
 
 def still_error_mm(walk: float, tof_noise_mm: float, x: float, seed: int,
-                   steps: int = 150) -> float:
+                   steps: int = 150, cone_deg: float = 0.0, scale: float = 1.0,
+                   offsets_mm=None) -> float:
     scenario = Scenario()
     scenario.object.initial_xy = [x, 0.045]
     world = copy.deepcopy(scenario)
     world.tof.noise_std_mm = tof_noise_mm
+    world.tof.cone_half_angle_deg, world.tof.cone_rays = cone_deg, 19
+    shape = scenario.object.shape
+    world.object.shape = Cylinder(radius=shape.radius * scale, height=shape.height)
     data = GraspData(world)
+    c = world.tof
+    offsets = np.zeros(8) if offsets_mm is None else np.asarray(offsets_mm, float)
     model = copy.deepcopy(scenario)
     model.estimator.motion_noise_std = [walk, walk, 0.01]
     est = ParticleFilterEstimator(model)
@@ -39,7 +49,12 @@ def still_error_mm(walk: float, tof_noise_mm: float, x: float, seed: int,
     s = est.initial_state()
     errors = []
     for k in range(steps + 1):
-        s = est.step(s, q, data.readings(q, pose, rng))
+        z, _ = readings_from_distances(
+            data.true_mm(q, pose) + offsets, rng, noise_std_mm=c.noise_std_mm,
+            glitch_probability=c.glitch_probability, min_range_mm=c.min_range_mm,
+            max_range_mm=c.max_range_mm, no_target_beyond_mm=c.no_target_beyond_mm,
+            mode=c.mode, d_tact_max_mm=c.d_tact_max_mm)
+        s = est.step(s, q, z)
         if k >= 50:
             errors.append(np.linalg.norm(s.mean[:2] - pose[:2]) * 1e3)
     return float(np.mean(errors))
@@ -51,6 +66,17 @@ def main() -> None:
             e = [still_error_mm(walk, noise, x, seed) for x in GRASP_XS for seed in (0, 1)]
             print(f"ToF noise {noise} mm, random walk {walk * 1e3:.1f} mm per update: "
                   f"error {np.mean(e):.2f} mm (per grasp and seed {np.round(e, 2)})")
+    walk, noise = WALKS_M[0], 3.5
+    for name, kw in (("the cone, 6 degrees", {"cone_deg": 6.0}),
+                     ("the object 1.5 % larger", {"scale": 1.015}),
+                     ("the object 1.5 % smaller", {"scale": 0.985})):
+        e = [still_error_mm(walk, noise, x, seed, **kw) for x in GRASP_XS for seed in (0, 1)]
+        print(f"ToF noise {noise} mm and {name}: error {np.mean(e):.2f} mm")
+    draws = np.random.default_rng(7).uniform(-3.0, 3.0, (4, 8))
+    e = [still_error_mm(walk, noise, x, i, offsets_mm=d) for i, d in enumerate(draws)
+         for x in GRASP_XS]
+    print(f"ToF noise {noise} mm and range offsets U(-3, 3) mm: error {np.mean(e):.2f} mm "
+          f"(four draws x three grasps, max {np.max(e):.2f})")
 
 
 if __name__ == "__main__":
