@@ -7,12 +7,14 @@ station's ray caster with the given noise; the mean error of updates 50-150 of 1
 seeds per grasp, for the filter's random walk at 0.8 mm (the default) and smaller. Then, at
 3.5 mm of noise and the default walk, the realistic world's sensing mismatches one at a time:
 a 6-degree cone (19 rays, nearest hit), the object 1.5 % larger or smaller than the filter's,
-per-sensor range offsets drawn from U(-3, 3) mm (four draws).
+per-sensor range offsets drawn from U(-3, 3) mm (four draws). Last, how fast the filter pulls
+back an estimate that starts 3 mm off (particles drawn 1.5 mm about the offset pose).
 
     python docs/analysis/still_grasp_floor.py
 """
 
 import copy
+import dataclasses as dc
 
 import numpy as np
 
@@ -29,7 +31,7 @@ WALKS_M = (0.0008, 0.0004, 0.0002, 0.0001)
 
 def still_error_mm(walk: float, tof_noise_mm: float, x: float, seed: int,
                    steps: int = 150, cone_deg: float = 0.0, scale: float = 1.0,
-                   offsets_mm=None) -> float:
+                   offsets_mm=None, start_offset=None):
     scenario = Scenario()
     scenario.object.initial_xy = [x, 0.045]
     world = copy.deepcopy(scenario)
@@ -47,6 +49,10 @@ def still_error_mm(walk: float, tof_noise_mm: float, x: float, seed: int,
     pose = np.array([x, 0.045, 0.0])
     rng = np.random.default_rng(seed)
     s = est.initial_state()
+    if start_offset is not None:
+        start = pose[:2] + np.asarray(start_offset, float)
+        s = dc.replace(s, particles=start + np.random.default_rng(seed).normal(
+            size=s.particles.shape) * 0.0015)
     errors = []
     for k in range(steps + 1):
         z, _ = readings_from_distances(
@@ -55,9 +61,9 @@ def still_error_mm(walk: float, tof_noise_mm: float, x: float, seed: int,
             max_range_mm=c.max_range_mm, no_target_beyond_mm=c.no_target_beyond_mm,
             mode=c.mode, d_tact_max_mm=c.d_tact_max_mm)
         s = est.step(s, q, z)
-        if k >= 50:
+        if k >= 50 or start_offset is not None:
             errors.append(np.linalg.norm(s.mean[:2] - pose[:2]) * 1e3)
-    return float(np.mean(errors))
+    return np.array(errors) if start_offset is not None else float(np.mean(errors))
 
 
 def main() -> None:
@@ -77,6 +83,11 @@ def main() -> None:
          for x in GRASP_XS]
     print(f"ToF noise {noise} mm and range offsets U(-3, 3) mm: error {np.mean(e):.2f} mm "
           f"(four draws x three grasps, max {np.max(e):.2f})")
+    for off in ((0.003, 0.0), (0.0, 0.003), (-0.003, 0.0)):
+        e = np.mean([still_error_mm(walk, noise, x, seed, steps=60, start_offset=off)
+                     for x in GRASP_XS for seed in (0, 1)], axis=0)
+        print(f"ToF noise {noise} mm, starting {np.multiply(off, 1e3)} mm off: error after "
+              f"0.1 / 0.33 / 1 / 2 s {e[2]:.2f} / {e[9]:.2f} / {e[29]:.2f} / {e[59]:.2f} mm")
 
 
 if __name__ == "__main__":
