@@ -113,7 +113,8 @@ def test_trial_command_json(tmp_path):
                 "real_time_factor", "decision_ms_median", "series", "seeds", "seed_set",
                 "scenario_hash", "machine", "world"):
         assert key in d, key
-    assert set(d["machine"]) >= {"cpu", "cores", "python", "drake", "numpy", "git_commit"}
+    assert set(d["machine"]) >= {"cpu", "cpu_mhz", "cpu_cache", "cores", "python", "drake",
+                                 "numpy", "git_commit"}
     assert len(d["scenario_hash"]) == 64 and d["world"] == {}
     assert d["seed_set"] == "scenario"  # no --seed: the scenario's own seeds
     assert d["seeds"]["estimator"] == 1 and d["seeds"]["tof"] == 0

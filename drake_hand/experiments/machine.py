@@ -13,22 +13,27 @@ from pathlib import Path
 
 
 def machine_info() -> dict:
-    """CPU model, cores, Python, Drake and numpy versions, platform and the git commit."""
+    """CPU model, clock (MHz) and cache size as /proc/cpuinfo gives them, cores, Python, Drake
+    and numpy versions, platform and the git commit. The CPU's name does not tell a VM's speed:
+    the same commit ran 1.7-2.6x slower on the 2-core "AMD EPYC" VM (2445 MHz, 512 KB) than on
+    the 2-core Intel Xeon VM before it (README, Results)."""
     return dict(_machine_info())
 
 
 @functools.cache
 def _machine_info() -> dict:
-    cpu = platform.processor() or platform.machine()
+    info = {}
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
+            key, _, value = line.partition(":")
+            info.setdefault(key.strip(), value.strip())
     except OSError:
         pass
+    mhz = info.get("cpu MHz")
     return {
-        "cpu": cpu,
+        "cpu": info.get("model name") or platform.processor() or platform.machine(),
+        "cpu_mhz": float(mhz) if mhz else None,
+        "cpu_cache": info.get("cache size"),
         "cores": os.cpu_count(),
         "python": platform.python_version(),
         "drake": _version("drake"),
