@@ -116,6 +116,9 @@ def test_trial_command_json(tmp_path):
     assert set(d["machine"]) >= {"cpu", "cpu_mhz", "cpu_cache", "cores", "python", "drake",
                                  "numpy", "git_commit"}
     assert len(d["scenario_hash"]) == 64 and d["world"] == {}
+    q = np.asarray(d["series"]["joint_position"])
+    assert q.shape == (len(d["series"]["t"]), 6) and np.all(np.isfinite(q))
+    assert np.ptp(q, axis=0).max() > 0.1  # the approach curls the fingers
     assert d["seed_set"] == "scenario"  # no --seed: the scenario's own seeds
     assert d["seeds"]["estimator"] == 1 and d["seeds"]["tof"] == 0
     assert d["sensing"] == "fiducial" and d["avg_pose_error_mm"] is None

@@ -36,6 +36,9 @@ class TrialSeries:
     # beams whose expected reading at the estimate ends on the object (-1: not known).
     ess: list = dc.field(default_factory=list)
     beams_on_object: list = dc.field(default_factory=list)
+    # The measured finger joints (6, rad, JOINT_NAMES order: the estimator's and the motion
+    # model's input), to tell a stalled object from a still hand (append_joints).
+    joint_position: list = dc.field(default_factory=list)
 
     def append(self, t, true_xy, est_xy, est_std, phase, config=-1, decision_ms=0.0):
         self.t.append(float(t))
@@ -49,6 +52,9 @@ class TrialSeries:
     def append_estimator(self, ess, beams_on_object):
         self.ess.append(float(ess))
         self.beams_on_object.append(int(beams_on_object))
+
+    def append_joints(self, q6):
+        self.joint_position.append([float(v) for v in q6])
 
     def arrays(self):
         return (np.asarray(self.t), np.asarray(self.true_xy).reshape(-1, 2),

@@ -114,7 +114,8 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     ports = {name: parts.diagram.GetOutputPort(name) for name in (
         "sim.object_pose", "estimator.object_pose_estimated",
         "estimator.object_pose_covariance", "controller.diagnostics",
-        "estimator.effective_sample_size", "estimator.beams_on_object")}
+        "estimator.effective_sample_size", "estimator.beams_on_object",
+        "hand.joint_position_measured")}
     goal = np.asarray(scenario.object.goal_xy)
     task = scenario.task
     series = TrialSeries()
@@ -148,6 +149,7 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
                       phase == PHASE_MPPI, diag.config, diag.decision_ms)
         series.append_estimator(ports["estimator.effective_sample_size"].Eval(root)[0],
                                 ports["estimator.beams_on_object"].Eval(root)[0])
+        series.append_joints(ports["hand.joint_position_measured"].Eval(root))
         horiz, planar = goal_errors(truth[:2], goal, task.success_axis)
         err_mm = np.linalg.norm(np.asarray(est[:2]) - truth[:2]) * 1e3
         if bar is not None:
