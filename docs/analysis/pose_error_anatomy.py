@@ -6,7 +6,10 @@ samples of the true and estimated object position after first contact):
 2. the error while still by the number of beams that end on the object at the estimate;
 3. the estimate's x error against the object's x velocity (a lag shows as an error opposite
    to the velocity that grows with it; "delay" = -mean error / mean velocity);
-4. in the realistic world, the signed error while still, against the fields drawn for the
+4. where the series has the measured joints: the error while the object is still, with the
+   hand still and with it moving (a finger joint faster than HAND_MOVING), and the estimate's
+   drift in those samples (how fast its error grows);
+5. in the realistic world, the signed error while still, against the fields drawn for the
    trial (Spearman): a sensing bias shows as a shift with the cone or the object's scale.
 
 Each is computed on the evaluation seeds and on tuning seeds separately: a finding that is
@@ -33,16 +36,24 @@ SETS = {
         "docs/results/motion_noise/real_tune_base/trials/proximity_*.json",
     "realistic without the range offsets, tuning 0-14":
         "docs/results/realistic_ablation/no_offset/trials/proximity_*.json",
+    # Tuning seeds 0-9 again with the measured joints in the series (the same series to the
+    # last digit as docs/results/motion_finger_gains/{nom,real}_base).
+    "nominal with joints, tuning 0-9":
+        "docs/results/pose_error_anatomy/nom_tune_joints/trials/proximity_*.json",
+    "realistic with joints, tuning 0-9":
+        "docs/results/pose_error_anatomy/real_tune_joints/trials/proximity_*.json",
 }
 STILL, MOVING = 0.002, 0.005  # m/s, planar speed of the true object
+HAND_MOVING = 0.02  # rad/s, the fastest finger joint's speed
 SPEED_BINS = ((-np.inf, -2), (-2, 2), (2, 5), (5, 10), (10, 20), (20, 40), (40, np.inf))  # mm/s
 FIELDS = ("tof_cone_half_angle_deg", "object_scale", "tof_noise_std_mm", "tof_glitch_probability",
           "table_friction", "pad_friction", "object_mass", "servo_current_limit")
 
 
 def samples(trial):
-    """(err (n, 2) mm, speed (n,) m/s, vx (n,) m/s, beams on the object (n,)) at the samples
-    after first contact that have an estimate and a central-difference velocity."""
+    """(err (n, 2) mm, speed (n,) m/s, vx (n,) m/s, beams on the object (n,), fastest joint
+    (n,) rad/s or NaN, error growth (n,) mm/s) at the samples after first contact that have
+    an estimate and a central-difference velocity."""
     s = trial["series"]
     t, true, est = np.array(s["t"]), np.array(s["true_xy"]), np.array(s["est_xy"])
     v = np.full(true.shape, np.nan)
@@ -50,7 +61,15 @@ def samples(trial):
     ok = (np.all(np.isfinite(est), axis=1) & np.all(np.isfinite(v), axis=1)
           & (t >= (trial["first_contact_time_s"] or 0.0)))
     beams = np.array(s["beams_on_object"], float)
-    return (est[ok] - true[ok]) * 1e3, np.linalg.norm(v[ok], axis=1), v[ok, 0], beams[ok]
+    joint_speed = np.full(len(t), np.nan)
+    if s.get("joint_position"):
+        q = np.array(s["joint_position"])
+        joint_speed[1:-1] = np.abs((q[2:] - q[:-2]) / (t[2:] - t[:-2])[:, None]).max(axis=1)
+    e = np.linalg.norm(est - true, axis=1) * 1e3
+    growth = np.full(len(t), np.nan)
+    growth[1:-1] = (e[2:] - e[:-2]) / (t[2:] - t[:-2])
+    return ((est[ok] - true[ok]) * 1e3, np.linalg.norm(v[ok], axis=1), v[ok, 0], beams[ok],
+            joint_speed[ok], growth[ok])
 
 
 def main() -> None:
@@ -66,6 +85,8 @@ def main() -> None:
         speed = np.concatenate([p[1] for p in per])
         vx = np.concatenate([p[2] for p in per]) * 1e3
         beams = np.concatenate([p[3] for p in per])
+        joint_speed = np.concatenate([p[4] for p in per])
+        growth = np.concatenate([p[5] for p in per])
         still, moving = speed < STILL, speed > MOVING
         e = np.linalg.norm(err, axis=1)
         print(f"{name}: {len(trials)} trials, {len(e)} samples")
@@ -76,6 +97,12 @@ def main() -> None:
         split = [f"{int(k)}: {e[still & (beams == k)].mean():.2f} mm ({np.sum(still & (beams == k))})"
                  for k in np.unique(beams[still]) if np.sum(still & (beams == k)) > 20]
         print(f"  error while still by beams on the object: {', '.join(split)}")
+        if np.isfinite(joint_speed).any():
+            for label, hand in (("still", joint_speed <= HAND_MOVING),
+                                ("moving", joint_speed > HAND_MOVING)):
+                sel = still & hand
+                print(f"  object still, hand {label}: {sel.mean():.0%} of samples, error "
+                      f"{e[sel].mean():.2f} mm, error growth {np.nanmean(growth[sel]):+.2f} mm/s")
         print("  x error by x velocity (mm/s): n, mean x error (mm), delay (ms)")
         for lo, hi in SPEED_BINS:
             sel = (vx >= lo) & (vx < hi)
