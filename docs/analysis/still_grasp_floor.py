@@ -22,26 +22,25 @@ from drake_hand.estimation.particle_filter import ParticleFilterEstimator
 from drake_hand.experiments.bench import GraspData
 from drake_hand.hand.grasp import preset_grasp
 from drake_hand.scenario import Cylinder, Scenario
-from drake_hand.sensing.vl6180x import readings_from_distances
 
 GRASP_XS = (-0.03, 0.0, 0.03)  # m
 TOF_NOISE_MM = (1.5, 3.5)  # the nominal world's, and the middle of the realistic range
 WALKS_M = (0.0008, 0.0004, 0.0002, 0.0001)
 
 
-def still_error_mm(walk: float, tof_noise_mm: float, x: float, seed: int,
-                   steps: int = 150, cone_deg: float = 0.0, scale: float = 1.0,
-                   offsets_mm=None, start_offset=None):
+def error_series_mm(walk: float, tof_noise_mm: float, x: float, seed: int,
+                    steps: int = 150, cone_deg: float = 0.0, scale: float = 1.0,
+                    offsets_mm=(), start_offset=None) -> np.ndarray:
+    """The estimate's planar error (mm) after each of steps + 1 updates at the held grasp."""
     scenario = Scenario()
     scenario.object.initial_xy = [x, 0.045]
     world = copy.deepcopy(scenario)
     world.tof.noise_std_mm = tof_noise_mm
     world.tof.cone_half_angle_deg, world.tof.cone_rays = cone_deg, 19
+    world.tof.offset_mm = [float(v) for v in offsets_mm]
     shape = scenario.object.shape
     world.object.shape = Cylinder(radius=shape.radius * scale, height=shape.height)
     data = GraspData(world)
-    c = world.tof
-    offsets = np.zeros(8) if offsets_mm is None else np.asarray(offsets_mm, float)
     model = copy.deepcopy(scenario)
     model.estimator.motion_noise_std = [walk, walk, 0.01]
     est = ParticleFilterEstimator(model)
@@ -54,16 +53,15 @@ def still_error_mm(walk: float, tof_noise_mm: float, x: float, seed: int,
         s = dc.replace(s, particles=start + np.random.default_rng(seed).normal(
             size=s.particles.shape) * 0.0015)
     errors = []
-    for k in range(steps + 1):
-        z, _ = readings_from_distances(
-            data.true_mm(q, pose) + offsets, rng, noise_std_mm=c.noise_std_mm,
-            glitch_probability=c.glitch_probability, min_range_mm=c.min_range_mm,
-            max_range_mm=c.max_range_mm, no_target_beyond_mm=c.no_target_beyond_mm,
-            mode=c.mode, d_tact_max_mm=c.d_tact_max_mm)
-        s = est.step(s, q, z)
-        if k >= 50 or start_offset is not None:
-            errors.append(np.linalg.norm(s.mean[:2] - pose[:2]) * 1e3)
-    return np.array(errors) if start_offset is not None else float(np.mean(errors))
+    for _ in range(steps + 1):
+        s = est.step(s, q, data.readings(q, pose, rng))
+        errors.append(np.linalg.norm(s.mean[:2] - pose[:2]) * 1e3)
+    return np.array(errors)
+
+
+def still_error_mm(*args, **kwargs) -> float:
+    """The mean error of updates 50-150 (`error_series_mm`'s arguments)."""
+    return float(np.mean(error_series_mm(*args, **kwargs)[50:]))
 
 
 def main() -> None:
@@ -84,7 +82,7 @@ def main() -> None:
     print(f"ToF noise {noise} mm and range offsets U(-3, 3) mm: error {np.mean(e):.2f} mm "
           f"(four draws x three grasps, max {np.max(e):.2f})")
     for off in ((0.003, 0.0), (0.0, 0.003), (-0.003, 0.0)):
-        e = np.mean([still_error_mm(walk, noise, x, seed, steps=60, start_offset=off)
+        e = np.mean([error_series_mm(walk, noise, x, seed, steps=60, start_offset=off)
                      for x in GRASP_XS for seed in (0, 1)], axis=0)
         print(f"ToF noise {noise} mm, starting {np.multiply(off, 1e3)} mm off: error after "
               f"0.1 / 0.33 / 1 / 2 s {e[2]:.2f} / {e[9]:.2f} / {e[29]:.2f} / {e[59]:.2f} mm")

@@ -56,9 +56,8 @@ class ObjectMotionModel:
             still_threshold = 1.5 * 2.0 * np.pi / 2 ** scenario.encoders.bits
         self.still_threshold = float(still_threshold)
         builder = DiagramBuilder()
-        plant, scene_graph, h = add_hand_plant(
-            builder, scenario, time_step=self.time_step, finger_position_control=True,
-            finger_gains=scenario.estimator.motion_finger_gains)
+        plant, scene_graph, h = add_hand_plant(builder, scenario, time_step=self.time_step,
+                                               finger_position_control=True)
         _remove_non_contact_geometry(plant, scene_graph)
         self.diagram = builder.Build()
         self.plant, self.handles = plant, h

@@ -37,7 +37,9 @@ from drake_hand.sensing.vl6180x import readings_from_distances
 
 
 class GraspData:
-    """Noise-model readings (8, mm) of the full scene at joints q6 and object pose (x, y, th)."""
+    """Noise-model readings (8, mm) of the full scene at joints q6 and object pose (x, y, th),
+    with the scenario's per-sensor `tof.offset_mm` added to the distances as the simulated
+    sensor (`ToFSensorSystem`) adds them."""
 
     def __init__(self, scenario):
         self.scenario = scenario
@@ -60,8 +62,9 @@ class GraspData:
 
     def readings(self, q6, pose, rng) -> np.ndarray:
         c = self.scenario.tof
+        offset_mm = np.asarray(c.offset_mm, float) if c.offset_mm else 0.0
         z, _ = readings_from_distances(
-            self.true_mm(q6, pose), rng, noise_std_mm=c.noise_std_mm,
+            self.true_mm(q6, pose) + offset_mm, rng, noise_std_mm=c.noise_std_mm,
             glitch_probability=c.glitch_probability, min_range_mm=c.min_range_mm,
             max_range_mm=c.max_range_mm, no_target_beyond_mm=c.no_target_beyond_mm,
             mode=c.mode, d_tact_max_mm=c.d_tact_max_mm)

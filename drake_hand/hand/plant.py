@@ -72,7 +72,7 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
                    with_table: bool = True, time_step: float | None = None,
                    object_collision: bool = True, finger_position_control: bool = False,
                    object_base: str = "free", planar_damping=(40.0, 40.0, 0.05),
-                   contact_approximation: str | None = None, finger_gains=(20.0, 0.5)):
+                   contact_approximation: str | None = None):
     """Adds plant + scene graph to `builder`, loads hand, table and object, finalizes.
 
     Returns (plant, scene_graph, HandHandles). The object's default pose is the scenario's
@@ -86,9 +86,9 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
 
     finger_position_control=True makes a kinematic-hand variant for models that replay
     measured joint motion (e.g. the estimator's motion model): every finger joint gets a stiff
-    implicit-PD actuator of `finger_gains` (p in N m / rad, d in N m s / rad; effort limit
-    5 N m) and the tendons are left out. The `hand` instance's desired state is in
-    actuator order, spools first: [motors2, q6, v_motors2, v6].
+    implicit-PD actuator of the scenario's `estimator.motion_finger_gains` (p in N m / rad, d in
+    N m s / rad; effort limit 5 N m) and the tendons are left out. The `hand` instance's
+    desired state is in actuator order, spools first: [motors2, q6, v_motors2, v6].
     """
     plant, scene_graph = AddMultibodyPlant(
         plant_config(scenario, time_step, contact_approximation), builder)
@@ -115,11 +115,11 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
         elif object_base != "free":
             raise ValueError(f"object_base must be 'free' or 'planar', got {object_base!r}")
     if finger_position_control:
+        kp, kd = (float(g) for g in scenario.estimator.motion_finger_gains)
         for name in JOINT_NAMES:
             joint = plant.GetJointByName(name, hand)
             actuator = plant.AddJointActuator(f"{name}_position", joint, 5.0)
-            actuator.set_controller_gains(PdControllerGains(p=float(finger_gains[0]),
-                                                            d=float(finger_gains[1])))
+            actuator.set_controller_gains(PdControllerGains(p=kp, d=kd))
     # Friction means what the scenario says: both sides of the object-table and object-pad
     # contacts get the scenario's coefficient (Drake combines a and b as 2ab/(a+b)).
     if table is not None:
