@@ -147,6 +147,8 @@ def test_replayed_log_matches_live_estimate(scenario, tmp_path):
         rig.statuses.clear()
         rig.command([0.5, 0.0], [0, 1, 1, 1, 1, 1])
         rig.run(2.5)
+        # a loaded machine steps the driver less often: go on until enough statuses came
+        assert rig.run(10.0, until=lambda: len(rig.statuses) > 30), len(rig.statuses)
         rig.driver_running = False  # freeze the status stream; let the filter settle on it
         rig.run(0.3)
         est_ctx = rig.estimator.GetMyContextFromRoot(rig.root)
