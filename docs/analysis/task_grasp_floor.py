@@ -11,7 +11,8 @@ trial's drawn sensing (noise, glitch rate, cone, per-sensor offsets, object scal
 filter (the nominal model, as in the trial) runs `STEPS` updates (3 s) from particles drawn
 about the true pose. The error is the mean over updates 30-90. The same grasps are then run with
 one mismatch at its nominal value at a time ("without ..."), with one mismatch alone ("only
-..."), with the nominal sensing, with a cone-aware filter, and,
+..."), without both the cone and the offsets, with the nominal sensing, with cone-aware filters
+(at the realistic range's middle, and at the trial's own cone as after a calibration), and,
 with the full realistic sensing, from the trial's recorded estimate instead of the truth (does
 the filter pull a wrong estimate back at that grasp, or keep it?).
 
@@ -44,9 +45,12 @@ AVERAGE_FROM = 30
 # The sensing fields of the world, each with its nominal value (the model's).
 NOMINAL = {"tof_noise_std_mm": None, "tof_glitch_probability": None,
            "tof_cone_half_angle_deg": 0.0, "tof_offset_mm": None, "object_scale": 1.0}
-# Filters other than the trial's, run under the trial's realistic sensing: estimator fields.
+# Filters other than the trial's, run under the trial's realistic sensing: estimator fields
+# ("drawn": the trial's own cone, as a filter would have it after calibrating the sensor).
 FILTERS = {"a cone-aware filter (6 degrees, 7 rays)": {"cone_half_angle_deg": 6.0,
-                                                       "cone_rays": 7}}
+                                                       "cone_rays": 7},
+           "a cone-aware filter at the drawn cone (7 rays)": {"cone_half_angle_deg": "drawn",
+                                                             "cone_rays": 7}}
 
 
 def still_grasps(trial) -> list:
@@ -71,13 +75,14 @@ def still_grasps(trial) -> list:
     return picked
 
 
-def world_sensing(nominal: Scenario, world: dict, drop: str | None = None,
-                  only: str | None = None, only_nominal: bool = False) -> Scenario:
+def world_sensing(nominal: Scenario, world: dict, drop=(), only: str | None = None,
+                  only_nominal: bool = False) -> Scenario:
     """The station's scenario for the trial's drawn sensing (dynamics fields left out: the
-    object does not move here); `drop` names one sensing field kept at its nominal value,
+    object does not move here); `drop` names the sensing fields kept at their nominal values,
     `only` the one field drawn (the others nominal)."""
     values = {} if only_nominal else {k: v for k, v in world.items() if k in NOMINAL}
-    values.pop(drop, None)
+    for field in (drop,) if isinstance(drop, str) else drop:
+        values.pop(field, None)
     if only is not None:
         values = {only: values[only]}
     return station_scenario(nominal, values)
@@ -124,12 +129,22 @@ def main(dirs) -> None:
                         model, world_sensing(nominal, world, only=field), q6, xy, xy, seed)
                 row["realistic, from the recorded estimate"] = filter_error_mm(
                     model, world_sensing(nominal, world), q6, xy, est_xy, seed)
+                row["without the cone and the offsets"] = filter_error_mm(
+                    model, world_sensing(nominal, world, drop=("tof_cone_half_angle_deg",
+                                                               "tof_offset_mm")),
+                    q6, xy, xy, seed)
                 for name, fields in FILTERS.items():
                     other = copy.deepcopy(model)
                     for field, value in fields.items():
+                        if value == "drawn":
+                            value = world["tof_cone_half_angle_deg"]
                         setattr(other.estimator, field, value)
                     row[f"realistic, {name}"] = filter_error_mm(
                         other, world_sensing(nominal, world), q6, xy, xy, seed)
+                    if "drawn" in fields.values():
+                        row[f"only the cone, {name}"] = filter_error_mm(
+                            other, world_sensing(nominal, world, only="tof_cone_half_angle_deg"),
+                            q6, xy, xy, seed)
                 rows.append(row)
                 print(f"seed {row['seed']} t={t:5.1f} s: " + ", ".join(
                     f"{name} {v:.2f}" for name, v in row.items() if name not in ("seed", "t")),
@@ -139,10 +154,15 @@ def main(dirs) -> None:
           f"({', '.join(dirs)}); mean error over updates {AVERAGE_FROM}-{STEPS} (mm):")
     base = np.array([r["realistic"] for r in rows])
     floor = np.array([r["nominal"] for r in rows])
+    cone = np.array([r["only tof_cone_half_angle_deg"] for r in rows])
     for name in names:
         v = np.array([r[name] for r in rows])
         line = f"  {name}: {v.mean():.2f} (median {np.median(v):.2f})"
-        if name.startswith("only"):
+        if name.startswith("only the cone,"):
+            p = stats.wilcoxon(v, cone).pvalue
+            line += (f"; paired against the thin-beam filter under the cone alone "
+                     f"{np.mean(v - cone):+.2f}, Wilcoxon p = {p:.2g}")
+        elif name.startswith("only"):
             p = stats.wilcoxon(v, floor).pvalue
             line += f"; paired against nominal {np.mean(v - floor):+.2f}, Wilcoxon p = {p:.2g}"
         elif name not in ("realistic", "recorded"):
