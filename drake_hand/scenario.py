@@ -199,6 +199,13 @@ class EstimatorConfig:
     # cone of this half-angle (deg) and takes the nearest hit, like the simulated VL6180X cone.
     cone_half_angle_deg: float = 0.0
     cone_rays: int = 7
+    # The sensor model's per-sensor range offsets (mm, 8 values in the ToF order, added to the
+    # beams' distances as the sensor adds its own): a calibration's result. [] = none.
+    tof_offset_mm: list[float] = dc.field(default_factory=list)
+    # "none": the sensor model above as given. "oracle" (simulation only, an upper bound on what
+    # a per-sensor calibration can give): the filter takes the simulated world's drawn cone
+    # half-angle and per-sensor offsets (docs/realistic_world.md, "At the task's grasps").
+    calibration: str = "none"
     seed: int = 1
 
 
@@ -705,6 +712,9 @@ def validate(s: Scenario) -> None:
     _length("estimator.initial_std", e.initial_std, 3)
     _length("estimator.motion_noise_std", e.motion_noise_std, 3)
     _length("estimator.motion_finger_gains", e.motion_finger_gains, 2)
+    if e.tof_offset_mm:
+        _length("estimator.tof_offset_mm", e.tof_offset_mm, 8)
+    _one_of("estimator.calibration", e.calibration, ("none", "oracle"))
     if not all(math.isfinite(g) and g >= 0 for g in e.motion_finger_gains) or not any(
             e.motion_finger_gains):
         raise ScenarioError("estimator.motion_finger_gains must be two finite gains >= 0, not "

@@ -26,6 +26,7 @@ from drake_hand.hand.models import object_half_height
 from drake_hand.hand.plant import make_hand_plant
 from drake_hand.scenario import Scenario
 from drake_hand.sensing.beams import BeamGeometry, cast_beams, object_target
+from drake_hand.sensing.tof_system import NUM_BEAMS
 
 # A particle "penetrates" when its footprint overlaps a pad or link by more than this (m). The
 # PDMS pads are compliant and the preset grasp squeezes by 2 mm, so a true pose overlaps the
@@ -64,6 +65,9 @@ class BeamSensorModel:
         self._cone_rays = int(cone_rays)
         self._use_cone = self._cone > 0 and self._cone_rays > 1
         self._min_range = float(tof.min_range_mm)
+        # The filter's per-sensor range offsets (m): `estimator.tof_offset_mm`, a calibration.
+        self._offset_m = (np.asarray(cfg.tof_offset_mm, float) * 1e-3 if cfg.tof_offset_mm
+                          else np.zeros(NUM_BEAMS))
         self._no_target_beyond = float(min(tof.no_target_beyond_mm, tof.max_range_mm))
 
         plant, sg, h, diagram = make_hand_plant(scenario, with_object=False, with_table=True)
@@ -177,8 +181,9 @@ class BeamSensorModel:
                                       *self._obj_target.dims, t_obj)
             else:
                 t_obj[:] = self._cast_object(particles, o[cols], d[cols]).T
-        z, on_object, z_hand = _object_readings(t_obj, cols, t_hand, self._no_target_beyond,
-                                                self._z_max, self._min_range)
+        z, on_object, z_hand = _object_readings(t_obj, cols, t_hand, self._offset_m,
+                                                self._no_target_beyond, self._z_max,
+                                                self._min_range)
         if with_object_mask:
             return z.T, (z_hand, on_object.T)
         return z.T
@@ -250,17 +255,18 @@ def _reachable_beams(particles, o, d, z_obj, bound_radius):
 
 
 @numba.njit(**NJIT)
-def _object_readings(t_obj, cols, t_hand, no_target_beyond, z_max, min_range):
+def _object_readings(t_obj, cols, t_hand, offset, no_target_beyond, z_max, min_range):
     """Readings [mm] (8, N) from the object hits t_obj (len(cols), N) [m] of beams `cols` and
-    the hand hits t_hand (8,) [m] (the nearer wins), as the device reports them (far or none:
-    z_max; near: the minimum range); on_object (8, N): the beam ends on the object within
-    the no-target distance; z_hand (8,): each beam's reading without the object."""
+    the hand hits t_hand (8,) [m] (the nearer wins), each beam's range offset (8,) [m] added
+    as the sensor adds it, as the device reports them (far or none: z_max; near: the minimum
+    range); on_object (8, N): the beam ends on the object within the no-target distance;
+    z_hand (8,): each beam's reading without the object."""
     m, n = t_hand.shape[0], t_obj.shape[1]
     z = np.empty((m, n))
     on = np.zeros((m, n), np.bool_)
     z_hand = np.empty(m)
     for j in range(m):
-        z_hand[j] = _reading_mm(t_hand[j], no_target_beyond, z_max, min_range)
+        z_hand[j] = _reading_mm(t_hand[j] + offset[j], no_target_beyond, z_max, min_range)
         z[j, :] = z_hand[j]
     for k in range(cols.shape[0]):
         j = cols[k]
@@ -268,6 +274,7 @@ def _object_readings(t_obj, cols, t_hand, no_target_beyond, z_max, min_range):
         for i in range(n):
             t = t_obj[k, i]
             if t < th:
+                t = t + offset[j]
                 z[j, i] = _reading_mm(t, no_target_beyond, z_max, min_range)
                 on[j, i] = t * 1000.0 <= no_target_beyond
     return z, on, z_hand

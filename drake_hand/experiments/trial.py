@@ -10,6 +10,7 @@ through the 1 mm band between two of the 0.1 s samples has reached the goal.
 
 from __future__ import annotations
 
+import copy
 import dataclasses as dc
 import logging
 import time
@@ -22,7 +23,7 @@ from drake_hand.experiments.machine import machine_info, scenario_hash
 from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
 from drake_hand.experiments.seeds import classify, seed_streams
 from drake_hand.experiments.wiring import add_trial_systems
-from drake_hand.scenario import Scenario
+from drake_hand.scenario import Scenario, ScenarioError
 from drake_hand.scheduling import lower_thread_priority
 from drake_hand.station.brakes import StationSimulator
 from drake_hand.station.station import MakeHandStation
@@ -42,6 +43,23 @@ class TrialParts:
     hardware: bool
 
 
+def oracle_calibrated(scenario: Scenario, simulated: Scenario, hardware: bool) -> Scenario:
+    """The models' scenario; with `estimator.calibration: oracle`, a copy whose filter takes the
+    simulated station's ToF cone (half-angle, rays) and per-sensor range offsets, as an exact
+    per-sensor calibration would give them (an upper bound; simulation only)."""
+    if scenario.estimator.calibration == "none":
+        return scenario
+    if hardware:
+        raise ScenarioError("estimator.calibration = 'oracle' reads the simulated world's sensors; "
+                            "on the hand set estimator.tof_offset_mm and "
+                            "estimator.cone_half_angle_deg from a calibration instead")
+    model = copy.deepcopy(scenario)
+    e, t = model.estimator, simulated.tof
+    e.cone_half_angle_deg, e.cone_rays = t.cone_half_angle_deg, t.cone_rays
+    e.tof_offset_mm = list(t.offset_mm)
+    return model
+
+
 def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False,
                         lcm=None, world: dict | None = None,
                         decisions: str = "inline") -> TrialParts:
@@ -57,11 +75,12 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
     "concurrent", "realtime").
     """
     builder = DiagramBuilder()
+    simulated = station_scenario(scenario, world) if world and not hardware else scenario
     station = builder.AddSystem(
-        MakeHandStation(station_scenario(scenario, world) if world and not hardware
-                        else scenario, meshcat=meshcat, hardware=hardware, lcm=lcm))
-    systems = add_trial_systems(builder, scenario, station, meshcat=meshcat,
-                                controller=make_controller(scenario, decisions=decisions))
+        MakeHandStation(simulated, meshcat=meshcat, hardware=hardware, lcm=lcm))
+    model = oracle_calibrated(scenario, simulated, hardware)
+    systems = add_trial_systems(builder, model, station, meshcat=meshcat,
+                                controller=make_controller(model, decisions=decisions))
     estimator, controller = systems.estimator, systems.controller
 
     for i in range(station.num_output_ports()):
