@@ -274,3 +274,26 @@ def test_expected_readings_match_simulated_sensor(cone_deg):
     z_exp = est._sensor.expected_readings(TRUTH[None, :2], est._sensor.hand_view(q))[0]
     z_dev = data.readings(q, TRUTH, np.random.default_rng(0))  # integer-rounded
     np.testing.assert_allclose(z_exp, z_dev, atol=0.51)
+
+
+@pytest.mark.parametrize("cone_deg", [0.0, 4.0])
+def test_expected_readings_with_offsets_match_offset_sensor(cone_deg):
+    """With `estimator.tof_offset_mm` (a calibration) set to the sensors' own offsets, z* at
+    the true pose is the offset sensor's noise-free reading; without it, z* is off by them."""
+    offsets = [2.5, -1.0, 3.0, -2.0, 1.5, -3.0, 0.5, 2.0]
+    s = load_scenario()
+    s.tof.noise_std_mm, s.tof.glitch_probability = 0.0, 0.0
+    s.tof.cone_half_angle_deg, s.tof.cone_rays = cone_deg, 7
+    s.tof.offset_mm = offsets
+    q = preset_grasp(s)
+    z_dev = GraspData(s).readings(q, TRUTH, np.random.default_rng(0))  # integer-rounded
+    s.estimator.cone_half_angle_deg = cone_deg
+    thin = ParticleFilterEstimator(s)
+    s.estimator.tof_offset_mm = offsets
+    calibrated = ParticleFilterEstimator(s)
+    z_cal, z_thin = (e._sensor.expected_readings(TRUTH[None, :2], e._sensor.hand_view(q))[0]
+                     for e in (calibrated, thin))
+    seen = z_dev < 200  # beams with a target (far or none read the no-target value)
+    assert seen.sum() >= 4
+    np.testing.assert_allclose(z_cal[seen], z_dev[seen], atol=0.51)
+    np.testing.assert_allclose((z_cal - z_thin)[seen], np.asarray(offsets)[seen], atol=1e-9)

@@ -133,3 +133,27 @@ def test_tof_offset_shifts_readings(scenario, harness_factory):
     np.testing.assert_allclose(z[seen], np.round(true[seen] + np.asarray(offsets)[seen]),
                                atol=1.0)
     assert np.any(np.abs(z[seen] - true[seen]) > 1.5)  # the offsets are there
+
+
+def test_oracle_calibration_gives_the_filter_the_drawn_sensors():
+    """`estimator.calibration: oracle` hands the filter the station's drawn cone and offsets
+    (and nothing else); the default keeps the nominal thin beam; the hardware path refuses it."""
+    from drake_hand.experiments.trial import oracle_calibrated
+
+    s = load_scenario("diagrams/realistic.yaml")
+    s.estimator.num_particles = 50
+    world = sample_world(s.world, 10003)
+    nominal = build_trial_diagram(s, world=world).estimator._sensor
+    assert not nominal._use_cone and not np.any(nominal._offset_m)
+    s.estimator.calibration = "oracle"
+    parts = build_trial_diagram(s, world=world)
+    sensor, model = parts.estimator._sensor, parts.estimator._scenario
+    assert sensor._cone == pytest.approx(np.deg2rad(world["tof_cone_half_angle_deg"]))
+    np.testing.assert_allclose(sensor._offset_m * 1e3, world["tof_offset_mm"])
+    assert model.object.mass == 0.15 and model.tof.noise_std_mm == s.tof.noise_std_mm
+    with pytest.raises(ScenarioError, match="estimator.calibration"):
+        oracle_calibrated(s, s, hardware=True)
+    with pytest.raises(ScenarioError, match="estimator.calibration"):
+        load_scenario(data="estimator: {calibration: exact}")
+    with pytest.raises(ScenarioError, match=r"estimator\.tof_offset_mm"):
+        load_scenario(data="estimator: {tof_offset_mm: [1.0, 2.0]}")
