@@ -202,9 +202,11 @@ class EstimatorConfig:
     # The sensor model's per-sensor range offsets (mm, 8 values in the ToF order, added to the
     # beams' distances as the sensor adds its own): a calibration's result. [] = none.
     tof_offset_mm: list[float] = dc.field(default_factory=list)
-    # "none": the sensor model above as given. "oracle" (simulation only, an upper bound on what
-    # a per-sensor calibration can give): the filter takes the simulated world's drawn cone
-    # half-angle and per-sensor offsets (docs/realistic_world.md, "At the task's grasps").
+    # "none": the sensor model above as given. Simulation only: "sweep" runs the calibration
+    # against the hand (estimation/calibration.py) on the simulated sensors before the trial
+    # and the filter uses its fit; "oracle" (an upper bound on what a calibration can give)
+    # takes the simulated world's drawn cone half-angle and per-sensor offsets
+    # (docs/realistic_world.md, "At the task's grasps").
     calibration: str = "none"
     seed: int = 1
 
@@ -714,7 +716,7 @@ def validate(s: Scenario) -> None:
     _length("estimator.motion_finger_gains", e.motion_finger_gains, 2)
     if e.tof_offset_mm:
         _length("estimator.tof_offset_mm", e.tof_offset_mm, 8)
-    _one_of("estimator.calibration", e.calibration, ("none", "oracle"))
+    _one_of("estimator.calibration", e.calibration, ("none", "sweep", "oracle"))
     if not all(math.isfinite(g) and g >= 0 for g in e.motion_finger_gains) or not any(
             e.motion_finger_gains):
         raise ScenarioError("estimator.motion_finger_gains must be two finite gains >= 0, not "

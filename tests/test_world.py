@@ -138,7 +138,7 @@ def test_tof_offset_shifts_readings(scenario, harness_factory):
 def test_oracle_calibration_gives_the_filter_the_drawn_sensors():
     """`estimator.calibration: oracle` hands the filter the station's drawn cone and offsets
     (and nothing else); the default keeps the nominal thin beam; the hardware path refuses it."""
-    from drake_hand.experiments.trial import oracle_calibrated
+    from drake_hand.experiments.trial import calibrated_model
 
     s = load_scenario("diagrams/realistic.yaml")
     s.estimator.num_particles = 50
@@ -152,7 +152,7 @@ def test_oracle_calibration_gives_the_filter_the_drawn_sensors():
     np.testing.assert_allclose(sensor._offset_m * 1e3, world["tof_offset_mm"])
     assert model.object.mass == 0.15 and model.tof.noise_std_mm == s.tof.noise_std_mm
     with pytest.raises(ScenarioError, match="estimator.calibration"):
-        oracle_calibrated(s, s, hardware=True)
+        calibrated_model(s, s, hardware=True)
     with pytest.raises(ScenarioError, match="estimator.calibration"):
         load_scenario(data="estimator: {calibration: exact}")
     with pytest.raises(ScenarioError, match=r"estimator\.tof_offset_mm"):

@@ -19,6 +19,9 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 
 from drake_hand.control.controller import PHASE_MPPI, make_controller
+from drake_hand.estimation.calibration import (ToFCalibration, calibration_joint_angles,
+                                               fit_tof_calibration)
+from drake_hand.experiments.bench import GraspData
 from drake_hand.experiments.machine import machine_info, scenario_hash
 from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
 from drake_hand.experiments.seeds import classify, seed_streams
@@ -43,16 +46,40 @@ class TrialParts:
     hardware: bool
 
 
-def oracle_calibrated(scenario: Scenario, simulated: Scenario, hardware: bool) -> Scenario:
-    """The models' scenario; with `estimator.calibration: oracle`, a copy whose filter takes the
-    simulated station's ToF cone (half-angle, rays) and per-sensor range offsets, as an exact
-    per-sensor calibration would give them (an upper bound; simulation only)."""
-    if scenario.estimator.calibration == "none":
+# The simulated calibration sweep: readings per configuration, and the object's pose (x, y m,
+# yaw) out of every beam's range.
+SWEEP_REPEATS = 3
+OUT_OF_REACH = (0.0, 1.0, 0.0)
+
+
+def simulated_calibration(model: Scenario, sensing: Scenario, seed: int) -> ToFCalibration:
+    """The ToF calibration of the simulated sensors of `sensing` (the station's scenario): the
+    sweep (`calibration_joint_angles`) read by its ray caster and noise model with no object in
+    the hand (the readings' noise from `seed`), fitted with the filter's model `model`."""
+    qs = calibration_joint_angles(model)
+    data = GraspData(sensing)
+    rng = np.random.default_rng([int(seed), 0xCA11B])
+    pose = np.asarray(OUT_OF_REACH, float)
+    z = np.array([data.readings(q, pose, rng) for q in qs for _ in range(SWEEP_REPEATS)])
+    return fit_tof_calibration(model, np.repeat(qs, SWEEP_REPEATS, axis=0), z)
+
+
+def calibrated_model(scenario: Scenario, simulated: Scenario, hardware: bool,
+                     seed: int = 0) -> Scenario:
+    """The models' scenario; with `estimator.calibration` "sweep" or "oracle", a copy whose
+    filter takes a ToF calibration of the simulated station's sensors: "sweep" fits one from
+    the calibration sweep read by those sensors with no object in the hand (the readings' noise
+    from `seed`); "oracle" takes their drawn cone (half-angle, rays) and per-sensor offsets, as
+    an exact calibration would give them (an upper bound)."""
+    mode = scenario.estimator.calibration
+    if mode == "none":
         return scenario
     if hardware:
-        raise ScenarioError("estimator.calibration = 'oracle' reads the simulated world's sensors; "
-                            "on the hand set estimator.tof_offset_mm and "
+        raise ScenarioError(f"estimator.calibration = {mode!r} reads the simulated world's "
+                            "sensors; on the hand set estimator.tof_offset_mm and "
                             "estimator.cone_half_angle_deg from a calibration instead")
+    if mode == "sweep":
+        return simulated_calibration(scenario, simulated, seed).apply(scenario)
     model = copy.deepcopy(scenario)
     e, t = model.estimator, simulated.tof
     e.cone_half_angle_deg, e.cone_rays = t.cone_half_angle_deg, t.cone_rays
@@ -78,7 +105,7 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
     simulated = station_scenario(scenario, world) if world and not hardware else scenario
     station = builder.AddSystem(
         MakeHandStation(simulated, meshcat=meshcat, hardware=hardware, lcm=lcm))
-    model = oracle_calibrated(scenario, simulated, hardware)
+    model = calibrated_model(scenario, simulated, hardware, scenario.tof.seed)
     systems = add_trial_systems(builder, model, station, meshcat=meshcat,
                                 controller=make_controller(model, decisions=decisions))
     estimator, controller = systems.estimator, systems.controller
