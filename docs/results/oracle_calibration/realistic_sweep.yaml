@@ -1,6 +1,6 @@
-# The realistic world with the filter calibrated against the hand before each trial (a sweep of
-# exact per-sensor calibration would (estimator.calibration: sweep; an upper bound,
-# "A calibration against the hand"). Otherwise diagrams/realistic.yaml:
+# The realistic world with the filter calibrated against the hand before each trial (a finger
+# sweep with no object, estimator.calibration: sweep; docs/realistic_world.md, "A calibration
+# against the hand"). Otherwise diagrams/realistic.yaml:
 # The object, the task, the estimator and the controller are the default scenario's (nominal
 # models: 1.5 mm sensor noise is what the filter's 5 mm sigma covers, friction 0.3/1.2, 150 g,
 # radius 40 mm, 0.3 A). The simulated station instead draws, per trial from the trial's seed,
