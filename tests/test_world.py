@@ -135,9 +135,10 @@ def test_tof_offset_shifts_readings(scenario, harness_factory):
     assert np.any(np.abs(z[seen] - true[seen]) > 1.5)  # the offsets are there
 
 
-def test_oracle_calibration_gives_the_filter_the_drawn_sensors():
+def test_calibration_gives_the_filter_the_drawn_sensors():
     """`estimator.calibration: oracle` hands the filter the station's drawn cone and offsets
-    (and nothing else); the default keeps the nominal thin beam; the hardware path refuses it."""
+    (and nothing else), `sweep` fits them close; the default keeps the nominal thin beam; the
+    hardware path refuses both."""
     from drake_hand.experiments.trial import calibrated_model
 
     s = load_scenario("diagrams/realistic.yaml")
@@ -153,6 +154,11 @@ def test_oracle_calibration_gives_the_filter_the_drawn_sensors():
     assert model.object.mass == 0.15 and model.tof.noise_std_mm == s.tof.noise_std_mm
     with pytest.raises(ScenarioError, match="estimator.calibration"):
         calibrated_model(s, s, hardware=True)
+    # "sweep": the filter's calibration is fitted from the drawn sensors before the trial
+    s.estimator.calibration = "sweep"
+    sensor = build_trial_diagram(s, world=world).estimator._sensor
+    assert np.rad2deg(sensor._cone) == pytest.approx(world["tof_cone_half_angle_deg"], abs=1.0)
+    np.testing.assert_allclose(sensor._offset_m * 1e3, world["tof_offset_mm"], atol=1.5)
     with pytest.raises(ScenarioError, match="estimator.calibration"):
         load_scenario(data="estimator: {calibration: exact}")
     with pytest.raises(ScenarioError, match=r"estimator\.tof_offset_mm"):
