@@ -60,6 +60,7 @@ from drake_hand.estimation.sensor_model import PENETRATION_TOLERANCE, BeamSensor
 from drake_hand.hand.grasp import preset_grasp
 from drake_hand.hand.kinematics import planar_radius
 from drake_hand.scenario import Scenario
+from drake_hand.sensing.tof_system import NUM_BEAMS
 
 __all__ = ["ParticleFilterEstimator", "PFState", "make_estimator", "ESTIMATOR_NAME",
            "PENETRATION_TOLERANCE"]
@@ -68,7 +69,6 @@ log = logging.getLogger(__name__)
 
 ESTIMATOR_NAME = "estimator"
 NUM_JOINTS = 6
-NUM_BEAMS = 8
 
 
 @dc.dataclass(frozen=True)
