@@ -89,9 +89,14 @@ def test_hardware_trial_diagram(hw_trial, scenario):
     assert not rig.driver.safe_state
     # the estimator gets the joints and the ranges over LCM (not zeros), and keeps the object
     # near its initial pose while the fingers approach; the measured joints trail the physics
-    # by the status path's latency (one status period on an idle machine, more under load)
+    # by the status path's latency, which a loaded machine stretches: wait for a status that
+    # matches
+    def joints_match():
+        return np.allclose(rig.out("hand.joint_position_measured"), rig.physics.joint_angles(),
+                           rtol=1e-7, atol=0.05)
+    assert rig.run(2.0, until=joints_match), (rig.out("hand.joint_position_measured"),
+                                              rig.physics.joint_angles())
     q = rig.out("hand.joint_position_measured")
-    np.testing.assert_allclose(q, rig.physics.joint_angles(), atol=0.15)
     assert np.abs(q).max() > 0.05, q
     tof = np.array([row[5] for row in rig.log])
     assert tof.shape[1] == 8 and np.all((tof >= 0) & (tof <= 255))
@@ -140,9 +145,7 @@ def test_run_hardware_trial(scenario, tmp_path):
     assert "STALE" not in lines[-1], lines
     est = np.array(r["estimates"])
     assert np.all(np.linalg.norm(est[:, 1:3] - scenario.object.initial_xy, axis=1) < 0.015)
-    # the approach's first stage reached the servos; how far its ramp got in the 2 s depends
-    # on how often a loaded machine stepped the loop
-    assert np.abs(goals).max() > 0.15, goals
+    assert np.abs(goals).max() > 0.3, goals  # the approach's first stage reached the servos
 
 
 def test_emulated_hardware_loop_moves_the_object(scenario, tmp_path):
