@@ -75,13 +75,13 @@ def still_grasps(trial) -> list:
     return picked
 
 
-def world_sensing(nominal: Scenario, world: dict, drop=(), only: str | None = None,
+def world_sensing(nominal: Scenario, world: dict, drop: tuple = (), only: str | None = None,
                   only_nominal: bool = False) -> Scenario:
     """The station's scenario for the trial's drawn sensing (dynamics fields left out: the
     object does not move here); `drop` names the sensing fields kept at their nominal values,
     `only` the one field drawn (the others nominal)."""
     values = {} if only_nominal else {k: v for k, v in world.items() if k in NOMINAL}
-    for field in (drop,) if isinstance(drop, str) else drop:
+    for field in drop:
         values.pop(field, None)
     if only is not None:
         values = {only: values[only]}
@@ -123,7 +123,7 @@ def main(dirs) -> None:
                                                  q6, xy, xy, seed)
                 for field in NOMINAL:
                     row[f"without {field}"] = filter_error_mm(
-                        model, world_sensing(nominal, world, drop=field), q6, xy, xy, seed)
+                        model, world_sensing(nominal, world, drop=(field,)), q6, xy, xy, seed)
                 for field in NOMINAL:
                     row[f"only {field}"] = filter_error_mm(
                         model, world_sensing(nominal, world, only=field), q6, xy, xy, seed)
