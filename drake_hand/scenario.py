@@ -375,6 +375,39 @@ def with_overrides(scenario: Scenario, filename: str | Path) -> Scenario:
     return out
 
 
+#: The fields a ToF calibration file (`drake-hand calibrate --out`) sets, all in `estimator:`.
+CALIBRATION_FIELDS = ("tof_offset_mm", "cone_half_angle_deg")
+
+
+def with_calibration(scenario: Scenario, filename: str | Path) -> Scenario:
+    """`scenario` with the ToF calibration of the YAML file `filename` on top (a new object).
+    The file sets only `estimator.tof_offset_mm` and `estimator.cone_half_angle_deg`; anything
+    else, or a scenario whose `estimator.calibration` would replace them, is refused with one
+    line (ScenarioError)."""
+    path = Path(filename)
+    if not path.is_file():
+        raise ScenarioError(f"calibration file not found: {path}")
+    text = _read_text(path)
+    raw = _parse_mapping(path.name, text)
+    est = raw.get("estimator")
+    extra = sorted(set(raw) - {"estimator"}) or (
+        sorted(set(est) - set(CALIBRATION_FIELDS)) if isinstance(est, dict) else ["estimator"])
+    if extra or not est:
+        raise ScenarioError(f"{path.name}: a calibration sets only estimator."
+                            f"{' and estimator.'.join(CALIBRATION_FIELDS)}; it has "
+                            f"{', '.join(map(str, extra)) or 'neither'}")
+    if scenario.estimator.calibration != "none":
+        raise ScenarioError(f"estimator.calibration = {scenario.estimator.calibration!r} would "
+                            f"replace the calibration of {path.name}; use 'none' with it")
+    _check_types(raw, Scenario, "", path.name)
+    try:
+        out = yaml_load_typed(schema=Scenario, data=text, defaults=scenario)
+    except Exception as e:
+        raise ScenarioError(f"{path.name}: {_first_line(e)}") from None
+    validate(out)
+    return out
+
+
 def load_scenario(filename: str | Path | None = None, data: str | None = None) -> Scenario:
     """Loads and validates a scenario; `filename=None` gives the default scenario.
 

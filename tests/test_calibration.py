@@ -7,7 +7,7 @@ import pytest
 
 from drake_hand.estimation.calibration import calibration_joint_angles, fit_tof_calibration
 from drake_hand.experiments.bench import GraspData
-from drake_hand.experiments.trial import OUT_OF_REACH
+from drake_hand.experiments.calibration_sweep import OUT_OF_REACH_XY
 from drake_hand.scenario import load_scenario
 
 OFFSETS = [2.5, -1.0, 3.0, -2.0, 1.5, -3.0, 0.5, 2.0]  # mm
@@ -21,7 +21,7 @@ def _sweep(cone_deg, offsets, glitch=0.0, noise=0.5, steps=7, repeats=2):
     world.tof.noise_std_mm, world.tof.glitch_probability = noise, glitch
     qs = calibration_joint_angles(model, steps=steps)
     data, rng = GraspData(world), np.random.default_rng(3)
-    z = np.array([data.readings(q, np.asarray(OUT_OF_REACH), rng) for q in qs
+    z = np.array([data.readings(q, np.array([*OUT_OF_REACH_XY, 0.0]), rng) for q in qs
                   for _ in range(repeats)])
     return model, np.repeat(qs, repeats, axis=0), z
 

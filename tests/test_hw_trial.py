@@ -119,24 +119,15 @@ def test_hardware_trial_diagram(hw_trial, scenario):
 
 def test_run_hardware_trial(scenario, tmp_path):
     """`drake-hand trial --hardware`'s loop (run_hardware_trial), the driver stepped in it."""
-    from drake_hand.experiments.trial import run_hardware_trial, wait_for_status
+    from drake_hand.experiments.trial import run_hardware_trial
 
     scenario.estimator.num_particles = 200
     rig = HardwareTrial(scenario, tmp_path, build=False)
     lines = []
     try:
-        def step():
-            rig.driver.step()
-            assert rig.physics.error is None, rig.physics.error
-
-        for _ in range(20):  # the driver publishes its status from its steps
-            step()
-            if wait_for_status(rig.lcm, rig.cfg.status_channel, timeout=0.1):
-                break
-        else:
-            pytest.fail("no status from the driver")
+        rig.rig.wait_for_driver(tries=20)  # the driver publishes its status from its steps
         r = run_hardware_trial(scenario, rig.lcm, duration=2.0, echo=lines.append,
-                               on_step=step)
+                               on_step=rig.rig.step)
         goals = rig.servo_goals()
     finally:
         rig.close()

@@ -24,7 +24,7 @@ from scipy import stats
 from task_grasp_floor import DEFAULT_DIRS, filter_error_mm, still_grasps, world_sensing
 
 from drake_hand.experiments.seeds import seed_streams
-from drake_hand.experiments.trial import simulated_calibration
+from drake_hand.experiments.calibration_sweep import simulated_calibration
 from drake_hand.scenario import load_scenario
 
 

@@ -9,13 +9,16 @@ from pathlib import Path
 
 import typer
 
-from drake_hand.scenario import Scenario, ScenarioError, load_scenario
+from drake_hand.scenario import Scenario, ScenarioError, load_scenario, with_calibration
 
 
-def load_scenario_or_exit(path: Path | None, overrides: str | None = None) -> Scenario:
-    """Loads a scenario; on bad input prints one line naming the field and exits with 2."""
+def load_scenario_or_exit(path: Path | None, overrides: str | None = None,
+                          calibration: Path | None = None) -> Scenario:
+    """Loads a scenario (with a ToF calibration file on top); on bad input prints one line
+    naming the field and exits with 2."""
     try:
-        return load_scenario(path, data=overrides)
+        s = load_scenario(path, data=overrides)
+        return with_calibration(s, calibration) if calibration is not None else s
     except ScenarioError as e:
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(code=2)

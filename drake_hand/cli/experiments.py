@@ -50,16 +50,17 @@ def _summary_lines(r: dict) -> list[str]:
          if r.get("realtime_lag_ms_p95") is not None else [])
 
 
-def _hardware_trial(s, meshcat, duration, html=None):
+def _hardware_trial(s, meshcat, duration, html=None, seed=None):
     """Runs estimator + controller on the hardware interface in real time (no ground truth).
 
     Needs a running `drake-hand driver` (or `drake-hand emulate`) on the hardware config's LCM
     URL; waits for its status before the trial's clock starts.
     """
-    from drake_hand.experiments.trial import run_hardware_trial, wait_for_status
+    from drake_hand.experiments.trial import run_hardware_trial
     from drake_hand.hardware.config import ConfigError
     from drake_hand.scenario import load_hardware_config
-    from drake_hand.station.hardware_interface import describe_status, make_drake_lcm
+    from drake_hand.station.hardware_interface import (describe_status, make_drake_lcm,
+                                                       wait_for_status)
 
     try:
         cfg = load_hardware_config()
@@ -73,22 +74,24 @@ def _hardware_trial(s, meshcat, duration, html=None):
         typer.echo("error: no hand status within 10 s: is `drake-hand driver` running?",
                    err=True)
         raise typer.Exit(1)
-    r = run_hardware_trial(s, lcm, meshcat=meshcat, duration=duration, echo=typer.echo)
+    r = run_hardware_trial(s, lcm, meshcat=meshcat, duration=duration, echo=typer.echo,
+                           seed=seed)
     station = r["parts"].station
     typer.echo(describe_status(station, station.GetMyContextFromRoot(r["sim"].context)))
     if html is not None and meshcat is not None:
         write_replay(meshcat, html)
 
 
-def _emulated_trial(s, duration, json_out=None, physics_nice=0):
-    """`trial --hardware --emulated`: the hardware path end to end with no hand."""
+def _emulated_trial(s, duration, json_out=None, physics_nice=0, seed=None):
+    """`trial --hardware --emulated`: the hardware path end to end with no hand, in the world
+    that trial `seed` draws."""
     import tempfile
 
     from drake_hand.experiments.trial import run_emulated_hardware_trial
 
     with tempfile.TemporaryDirectory() as d:
         r = run_emulated_hardware_trial(s, Path(d), duration=duration, echo=typer.echo,
-                                        physics_nice=physics_nice)
+                                        physics_nice=physics_nice, seed=seed)
     decisions = [row[2] for row in r["controller"] if row[1] == 2 and row[2] > 0]
     typer.echo(f"success            {'yes' if r['success'] else 'no'} (emulator's physics: "
                f"{r['goal_distance_mm']:.1f} mm from the goal, {r['progress_mm']:.1f} mm "
@@ -120,6 +123,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         decisions: Optional[str] = typer.Option(None, help="Where MPPI decisions run: inline (simulated time waits for each), concurrent (in a worker thread while the simulation advances; the same results), realtime (never waited for). Default: realtime with --realtime, else inline."),
         simulation_nice: int = typer.Option(SIMULATION_NICE, help="With --realtime: raise the nice value of the thread that runs the simulated station and the estimator by this much once the rollout helpers run, so the helpers get the cores first; with --hardware --emulated, of the emulator's physics thread (docs/controller.md; 0: equal priorities)."),
         emulated: bool = typer.Option(False, "--emulated", help="With --hardware: no hand; emulated servos and board (moved by the simulated station) and the driver in this process on LCM memq://. Ends on success, judged by the emulator's physics."),
+        calibration: Optional[Path] = typer.Option(None, help="A ToF calibration (`drake-hand calibrate --out`): its estimator.tof_offset_mm and estimator.cone_half_angle_deg on top of the scenario."),
     ):
         """Run the paper's task once: approach, then MPPI moves the object to the goal."""
         check_number("--seed", seed, minimum=0)
@@ -127,7 +131,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         check_number("--simulation-nice", simulation_nice, minimum=0)
         check_writable("--json", json_out)
         check_writable("--html", html)
-        s = load_scenario_or_exit(scenario)
+        s = load_scenario_or_exit(scenario, calibration=calibration)
         if sensing is not None:
             s.estimator.sensing = sensing.value
         from drake_hand.control.controller import DECISION_MODES
@@ -151,10 +155,11 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             mc = Meshcat()
             typer.echo(f"meshcat: {mc.web_url()}")
         if hardware and emulated:
-            _emulated_trial(s, duration or 120.0, json_out, physics_nice=simulation_nice)
+            _emulated_trial(s, duration or 120.0, json_out, physics_nice=simulation_nice,
+                            seed=seed)
             return
         if hardware:
-            _hardware_trial(s, mc, duration or 120.0, html)
+            _hardware_trial(s, mc, duration or 120.0, html, seed=seed)
             return
         from drake_hand.experiments.trial import run_trial
 

@@ -171,6 +171,9 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                                                 "(--physics sim) and the driver's servo section "
                                                 "(default: diagrams/default.yaml)."),
         realtime_rate: float = typer.Option(1.0, help="Simulated s per wall s (--physics sim)."),
+        seed: int = typer.Option(0, help="--physics sim: simulate the world that trial SEED "
+                                 "draws from the scenario's world: section (sensors, friction, "
+                                 "mass, ...), with that trial's ToF noise stream."),
         html: Optional[Path] = typer.Option(None, help="On exit, write a Meshcat replay of the "
                                             "emulated (simulated) world here (--physics sim)."),
         duration: Optional[float] = typer.Option(None, help="Stop after this many wall s "
@@ -188,6 +191,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
 
         check_number("--duration", duration, positive=True)
         check_number("--realtime-rate", realtime_rate, positive=True)
+        check_number("--seed", seed, minimum=0)
         check_writable("--html", html)
         from drake_hand.emulation.faults import FaultError, FaultSchedule, parse_fault
 
@@ -208,6 +212,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                       f"{cfg.servo_ids})", 2)
         scn = load_scenario_or_exit(scenario)
         sim_physics = meshcat = None
+        from drake_hand.station.world import sample_world
+
         if physics == "sim":
             from drake_hand.emulation.sim_physics import SimulatedHandPhysics
 
@@ -216,7 +222,12 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
 
                 meshcat = Meshcat()
                 meshcat.StartRecording(frames_per_second=30.0)
-            sim_physics = SimulatedHandPhysics(scn, cfg, meshcat=meshcat,
+            from drake_hand.experiments.seeds import seed_streams
+            from drake_hand.station.world import station_scenario
+
+            world = station_scenario(scn, sample_world(scn.world, seed))
+            world.tof.seed = seed_streams(seed)["tof"]
+            sim_physics = SimulatedHandPhysics(world, cfg, meshcat=meshcat,
                                                realtime_rate=realtime_rate)
         _sigterm_as_interrupt()
         hand = EmulatedHand(link_dir, servo_ids=cfg.servo_ids)
@@ -228,6 +239,10 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         typer.echo(f"board port: {hand.board_port}")
         typer.echo(f"physics: {physics}" + (f" (simulated station, realtime rate "
                                             f"{realtime_rate:g})" if sim_physics else ""))
+        if sim_physics is not None and sample_world(scn.world, seed):
+            typer.echo(f"world of trial seed {seed}: " + ", ".join(
+                f"{k} {np.round(v, 3).tolist() if isinstance(v, list) else round(v, 3)}"
+                for k, v in sample_world(scn.world, seed).items()))
         drv = drv_thread = None
         try:
             if lcm_url is not None:
@@ -267,6 +282,101 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
 
             write_replay(meshcat, html)
         typer.echo("emulators stopped")
+
+    @app.command("calibrate")
+    def calibrate(
+        hardware: bool = typer.Option(False, "--hardware", help="Sweep the real hand through "
+                                      "the LCM interface (a driver must be running; take the "
+                                      "object out of the hand first)."),
+        emulated: bool = typer.Option(False, "--emulated", help="With --hardware: no hand; the "
+                                      "emulated servos and board (moved by the simulated "
+                                      "station with --seed's sensors) and the driver in this "
+                                      "process on LCM memq://."),
+        scenario: Optional[Path] = typer.Option(None, help="Scenario YAML: the filter's model "
+                                                "the fit uses, and in simulation the world "
+                                                "whose sensors are swept (default: "
+                                                "diagrams/default.yaml)."),
+        seed: int = typer.Option(0, help="Simulated and emulated sweeps: the trial seed whose "
+                                 "world (scenario world:) the sensors are drawn from."),
+        steps: int = typer.Option(7, help="Configurations per finger (the sweep is steps x "
+                                  "steps, about 1.8 s each)."),
+        out: Optional[Path] = typer.Option(None, help="Write the calibration here as YAML, for "
+                                           "`trial --calibration` or to paste into a scenario."),
+        json_out: Optional[Path] = typer.Option(None, "--json", help="Write the fit, what it "
+                                                "rests on and (simulated) its errors here."),
+        config: Optional[Path] = typer.Option(None, help="HardwareConfig YAML (--hardware)."),
+        lcm_url: Optional[str] = typer.Option(None, help="LCM URL for --hardware (default: "
+                                              "the config's)."),
+        fault: Optional[list[str]] = typer.Option(None, "--fault", help="--emulated: inject a "
+                                                  "fault, as `drake-hand emulate --fault`."),
+    ) -> None:
+        """Calibrate the ToF sensors against the hand: each sensor's range offset and the cone.
+
+        The fingers sweep a steps x steps grid with no object in the hand; the beams then end
+        on the palm plate, the other finger or the table, whose distances the filter's model
+        predicts (docs/realistic_world.md, "A calibration against the hand")."""
+        from drake_hand.cli.common import (check_number, check_writable, load_scenario_or_exit,
+                                           write_json)
+
+        check_number("--seed", seed, minimum=0)
+        check_number("--steps", steps, minimum=2)
+        check_writable("--out", out)
+        check_writable("--json", json_out)
+        if emulated and not hardware:
+            _fail("--emulated needs --hardware", 2)
+        if fault and not emulated:
+            _fail("--fault needs --hardware --emulated", 2)
+        from drake_hand.emulation.faults import FaultError, parse_fault
+
+        try:
+            faults = [parse_fault(f) for f in (fault or [])]
+        except FaultError as e:
+            _fail(str(e), 2)
+        s = load_scenario_or_exit(scenario)
+        if s.estimator.calibration != "none":
+            _fail(f"estimator.calibration = {s.estimator.calibration!r}: the fit is against "
+                  "the filter's uncalibrated model; use a scenario with 'none'", 2)
+        from drake_hand.experiments import calibration_sweep as cs
+
+        where = ("the emulated hardware" if emulated else "the hand" if hardware
+                 else "the simulated station")
+        typer.echo(f"calibration sweep on {where}: {steps} x {steps} configurations, "
+                   f"{cs.sweep_plan(s, steps).duration:.0f} s")
+        if hardware and emulated:
+            import tempfile
+
+            with tempfile.TemporaryDirectory() as d:
+                run = cs.calibrate_emulated(s, Path(d), seed=seed, steps=steps, faults=faults,
+                                            echo=typer.echo)
+        elif hardware:
+            from drake_hand.station.hardware_interface import make_drake_lcm
+
+            cfg = _load(config, lcm_url=lcm_url)
+            try:
+                run = cs.calibrate_hardware(s, make_drake_lcm(cfg), cfg, steps=steps)
+            except RuntimeError as e:
+                _fail(str(e))
+        else:
+            run = cs.calibrate_simulated(s, seed=seed, steps=steps)
+        summary = run.summary()
+        cal = run.calibration
+        typer.echo("offsets (mm): " + " ".join(f"{v:+.2f}" for v in cal.offset_mm))
+        typer.echo(f"cone half-angle: {cal.cone_half_angle_deg:.2f} deg; "
+                   f"{summary['samples']} samples, readings used per sensor {cal.used}"
+                   + (f", {summary['stale_samples_dropped']} stale samples dropped"
+                      if summary["stale_samples_dropped"] else ""))
+        if run.truth is not None:
+            typer.echo(f"against the simulated sensors: offsets {summary['offset_error_mm_rms']:.2f}"
+                       f" mm RMS ({summary['offset_error_mm_max']:.2f} at most), cone "
+                       f"{summary['cone_error_deg']:+.2f} deg")
+        if out is not None:
+            origin = (f"seed {seed} of {scenario or 'diagrams/default.yaml'}"
+                      if run.truth is not None else "the hand")
+            out.write_text(cs.calibration_yaml(cal, f"ToF calibration by `drake-hand calibrate` "
+                                               f"on {where} ({origin}), {steps} x {steps} "
+                                               f"configurations, {time.strftime('%Y-%m-%d')}"))
+            typer.echo(f"wrote {out} (use: drake-hand trial --calibration {out})")
+        write_json(json_out, summary)
 
     @app.command("teleop")
     def teleop(

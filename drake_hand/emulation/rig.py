@@ -16,6 +16,7 @@ from drake_hand.emulation.emulated_hand import EmulatedHand
 from drake_hand.emulation.sim_physics import SimulatedHandPhysics
 from drake_hand.hardware.config import HardwareConfig
 from drake_hand.hardware.driver import HandDriver
+from drake_hand.station.hardware_interface import wait_for_status
 
 
 class DrakeLcmAdapter:
@@ -70,16 +71,19 @@ class EmulatedRig:
 
     `lcm_url="memq://"` keeps everything in this process (tests); `close()` stops it all.
     `physics_nice`: the physics thread's nice increment (`SimulatedHandPhysics`).
+    `physics_scenario`: what the emulator's physics simulates (e.g. a drawn world,
+    `station.world.station_scenario`; default `scenario`); the driver takes `scenario`'s servo
+    section either way.
     """
 
     def __init__(self, scenario, link_dir, lcm_url: str = "memq://", physics_nice: int = 0,
-                 **config_overrides):
+                 physics_scenario=None, **config_overrides):
         self.hand = EmulatedHand(link_dir)
         settings = dict(servo_timeout_ms=50.0, status_max_age=0.2)
         settings.update(config_overrides)
         self.cfg = HardwareConfig(dynamixel_port=self.hand.dynamixel_port,
                                   board_port=self.hand.board_port, lcm_url=lcm_url, **settings)
-        self.physics = SimulatedHandPhysics(scenario, self.cfg,
+        self.physics = SimulatedHandPhysics(physics_scenario or scenario, self.cfg,
                                             nice=physics_nice).attach(self.hand)
         self.hand.start()
         self.physics.start()
@@ -87,6 +91,22 @@ class EmulatedRig:
         self.bus = DrakeLcmAdapter(self.lcm)
         self.driver = HandDriver(self.cfg, self.bus, servo=scenario.servo)
         self.driver.start()
+
+    def step(self) -> None:
+        """One driver step (in this thread, as LCM handlers need); raises RuntimeError once the
+        physics thread has failed."""
+        self.driver.step()
+        if self.physics.error is not None:
+            raise RuntimeError(f"emulated physics failed: {self.physics.error!r}")
+
+    def wait_for_driver(self, tries: int = 50) -> None:
+        """Steps the driver until its first status is on the bus (RuntimeError after `tries`
+        steps of up to 0.1 s): a hardware run's clock starts after it."""
+        for _ in range(tries):
+            self.step()
+            if wait_for_status(self.lcm, self.cfg.status_channel, timeout=0.1):
+                return
+        raise RuntimeError("no status from the driver on the emulated hand")
 
     def run_paced(self, seconds: float, advance, until=None, step_driver: bool = True,
                   rate_hz: float = 30.0) -> bool:

@@ -70,11 +70,12 @@ def fit_tof_calibration(scenario: Scenario, joint_angles, readings_mm,
     lo, hi = tof.min_range_mm + MARGIN_MM, min(tof.no_target_beyond_mm, tof.max_range_mm) - MARGIN_MM
     unique, inverse = np.unique(q, axis=0, return_inverse=True)
     inverse = inverse.reshape(-1)
+    model = BeamSensorModel(scenario, 2, 0.0, 0.0, scenario.estimator.cone_rays)
+    views = [model.hand_view(qk) for qk in unique]
 
     def fit_at(cone: float):
         """(mean Huber cost, offsets (8,), readings used (8,)) with the cone `cone` (deg)."""
-        model = BeamSensorModel(scenario, 2, 0.0, cone, scenario.estimator.cone_rays)
-        t = np.array([model.hand_view(qk).hand_hit for qk in unique])[inverse] * 1000.0
+        t = np.array([model.hand_hits(v, cone) for v in views])[inverse] * 1000.0
         ok = (z > lo) & (z < hi) & (t > lo) & (t < hi)
         r = np.where(ok, z - t, np.nan)
         offset = np.array([np.median(r[ok[:, j], j]) if ok[:, j].any() else 0.0

@@ -134,12 +134,23 @@ class BeamSensorModel:
         R[self._moving], pos[self._moving] = R_moving, pos_moving
         pads = np.array([(X_WB[b] @ c_tip)[:2]
                          for b, c_tip in zip(self._tip_indices, self._pad_in_tip)])
-        if self._use_cone:
-            t_hand, _ = cast_beams(o, d, self._beams.targets, R, pos, self._beams.sensor_groups,
-                                   self._cone, self._cone_rays)
-        else:
-            t_hand = self._cast_hand(o, d, R, pos)
+        t_hand = self._hand_hits(o, d, R, pos, self._cone, self._use_cone)
         return HandView(o, d, t_hand, R, pos, pads)
+
+    def hand_hits(self, view: HandView, cone_half_angle_deg: float) -> np.ndarray:
+        """The nearest hand/table hit (8,) [m] of the beams of `view` as a model with this cone
+        half-angle (deg) and this model's `cone_rays` would cast them (its `hand_view`'s
+        `hand_hit`, the same numbers): a calibration's cone grid with one model."""
+        cone = float(np.deg2rad(cone_half_angle_deg))
+        return self._hand_hits(view.origins, view.directions, view.target_rotations,
+                               view.target_positions, cone, cone > 0 and self._cone_rays > 1)
+
+    def _hand_hits(self, o, d, R, pos, cone: float, use_cone: bool) -> np.ndarray:
+        if use_cone:
+            t_hand, _ = cast_beams(o, d, self._beams.targets, R, pos, self._beams.sensor_groups,
+                                   cone, self._cone_rays)
+            return t_hand
+        return self._cast_hand(o, d, R, pos)
 
     def _cast_hand(self, o, d, R, pos) -> np.ndarray:
         """Nearest hand/table hit (8,) [m]: `cast`'s result (boxes and cylinders in one

@@ -18,6 +18,8 @@ EVALUATION_START = 10000
 # itself); kept as before the seed sets existed, so a tuning seed's trial is unchanged.
 TOF_OFFSET = 1000
 CONTROLLER_OFFSET = 2000
+# The ToF stream of `drake-hand calibrate --seed k`'s simulated sweep (not part of a trial).
+CALIBRATION_TOF_OFFSET = 3000
 from drake_hand.station.world import WORLD_STREAM  # the world draw: default_rng([seed, WORLD_STREAM])
 
 

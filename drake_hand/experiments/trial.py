@@ -19,9 +19,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 
 from drake_hand.control.controller import PHASE_MPPI, make_controller
-from drake_hand.estimation.calibration import (ToFCalibration, calibration_joint_angles,
-                                               fit_tof_calibration)
-from drake_hand.experiments.bench import GraspData
+from drake_hand.experiments.calibration_sweep import simulated_calibration
 from drake_hand.experiments.machine import machine_info, scenario_hash
 from drake_hand.experiments.metrics import TrialSeries, goal_errors, summarize
 from drake_hand.experiments.seeds import classify, seed_streams
@@ -44,24 +42,6 @@ class TrialParts:
     estimator: object
     controller: object
     hardware: bool
-
-
-# The simulated calibration sweep: readings per configuration, and the object's pose (x, y m,
-# yaw) out of every beam's range.
-SWEEP_REPEATS = 3
-OUT_OF_REACH = (0.0, 1.0, 0.0)
-
-
-def simulated_calibration(model: Scenario, sensing: Scenario, seed: int) -> ToFCalibration:
-    """The ToF calibration of the simulated sensors of `sensing` (the station's scenario): the
-    sweep (`calibration_joint_angles`) read by its ray caster and noise model with no object in
-    the hand (the readings' noise from `seed`), fitted with the filter's model `model`."""
-    qs = calibration_joint_angles(model)
-    data = GraspData(sensing)
-    rng = np.random.default_rng([int(seed), 0xCA11B])
-    pose = np.asarray(OUT_OF_REACH, float)
-    z = np.array([data.readings(q, pose, rng) for q in qs for _ in range(SWEEP_REPEATS)])
-    return fit_tof_calibration(model, np.repeat(qs, SWEEP_REPEATS, axis=0), z)
 
 
 def calibrated_model(scenario: Scenario, simulated: Scenario, hardware: bool,
@@ -297,21 +277,9 @@ def _progress_bar(total: float, enabled: bool):
         "{desc}{percentage:3.0f}%|{bar:20}| t={n:5.1f}/{total:.0f} s [{elapsed}] {postfix}"))
 
 
-def wait_for_status(lcm, channel: str = "HAND_STATUS", timeout: float = 5.0) -> bool:
-    """Blocks until one message arrives on `channel` of the DrakeLcm `lcm` (True) or `timeout`
-    s pass (False). The hardware trial waits for the driver before it starts its clock, since
-    the controller's approach is timed from t = 0."""
-    got = [False]  # DrakeLcm cannot unsubscribe: the handler only sets a flag
-    lcm.Subscribe(channel, lambda data: got.__setitem__(0, True))
-    end = time.monotonic() + timeout
-    while not got[0] and time.monotonic() < end:
-        lcm.HandleSubscriptions(50)
-    return got[0]
-
-
 def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 120.0,
                        echo=print, on_step=None, step: float = 1.0 / 30.0,
-                       report_period: float = 0.5, until=None) -> dict:
+                       report_period: float = 0.5, until=None, seed: int | None = None) -> dict:
     """Runs estimator + controller on the hardware interface in real time (no ground truth).
 
     The Diagram's time follows the wall clock (advanced every `step` s; `on_step()` is called
@@ -320,8 +288,10 @@ def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 
     parts, the final time, the estimates [(t, x, y, theta)] and the controller's diagnostics
     [(t, phase, last decision ms, late periods)] at each report. The controller decides on its
     own schedule ("realtime" decisions), so the Diagram keeps the wall clock. The run ends
-    after `duration` s, or earlier once `until()` (checked every report) is true.
+    after `duration` s, or earlier once `until()` (checked every report) is true. `seed`
+    derives the estimator's and the controller's random streams as `run_trial`'s does.
     """
+    scenario = _seeded(scenario, seed)
     parts = build_trial_diagram(scenario, meshcat=meshcat, hardware=True, lcm=lcm,
                                 decisions="realtime")
     sim = StationSimulator(parts.diagram, scenario)
@@ -365,7 +335,7 @@ PROGRESS_LINGER_S = 1.0  # s of wall clock a `stop_after_progress` run goes on a
 
 def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 120.0,
                                 echo=print, stop_after_progress: float | None = None,
-                                physics_nice: int = 0) -> dict:
+                                physics_nice: int = 0, seed: int | None = None) -> dict:
     """The paper's task through the whole hardware path with no hand: emulated servos and board
     on pseudo-terminals moved by the simulated station's physics (its own thread), the real
     HandDriver and `run_hardware_trial`'s Diagram, in this process on LCM memq://.
@@ -382,11 +352,17 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
     `goal_distance_mm` (on the task's success axis, at the end), `progress_mm` (how much
     closer to the goal the object came),
     `object_path` [(wall s, x, y)] of the true object, `t_contact` and `late_periods`.
-    physics_nice: the emulator's physics thread's nice increment (`drake_hand.scheduling`)."""
+    physics_nice: the emulator's physics thread's nice increment (`drake_hand.scheduling`).
+    `seed` derives the random streams as `run_trial`'s does, and the emulator's physics is the
+    world that trial `seed` draws (the scenario's `world:`; recorded as `world`), so the
+    hardware path meets the same realistic world as the simulated trial."""
     from drake_hand.emulation.rig import EmulatedRig
 
     goal = np.asarray(scenario.object.goal_xy)
-    rig = EmulatedRig(scenario, link_dir, physics_nice=physics_nice)
+    scenario = _seeded(scenario, seed)
+    world = sample_world(scenario.world, seed)
+    rig = EmulatedRig(scenario, link_dir, physics_nice=physics_nice,
+                      physics_scenario=station_scenario(scenario, world))
     path = []
     wall0 = time.monotonic()
 
@@ -414,20 +390,10 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
             return True
         return bool(at_goal)
 
-    def step():
-        rig.driver.step()
-        if rig.physics.error is not None:
-            raise RuntimeError(f"emulated physics failed: {rig.physics.error!r}")
-
     try:
-        for _ in range(50):
-            step()
-            if wait_for_status(rig.lcm, rig.cfg.status_channel, timeout=0.1):
-                break
-        else:
-            raise RuntimeError("no status from the driver on the emulated hand")
-        r = run_hardware_trial(scenario, rig.lcm, duration=duration, echo=echo, on_step=step,
-                               until=reached)
+        rig.wait_for_driver()
+        r = run_hardware_trial(scenario, rig.lcm, duration=duration, echo=echo,
+                               on_step=rig.step, until=reached)
         diag = r["parts"].diagram.GetOutputPort("controller.diagnostics").Eval(r["sim"].context)
         r["parts"].controller.close()
     finally:
@@ -436,7 +402,7 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
     r.update(success=bool(at_goal), goal_reached_sim_time_s=at_goal[0] if at_goal else None,
              progress_mm=float((start - np.linalg.norm(xy - goal)) * 1e3), object_path=path,
              late_periods=int(diag.late_periods), t_contact=float(diag.t_contact),
-             physics_nice=int(physics_nice),
+             physics_nice=int(physics_nice), world=world, seeds=_streams(scenario, seed),
              physics_lag_ms_max=float(max(lags) * 1e3) if lags else None,
              goal_distance_mm=float(goal_errors(xy, goal, scenario.task.success_axis)[0] * 1e3))
     return r

@@ -378,3 +378,15 @@ def describe_status(station, station_context) -> str:
     if s["fault_text"]:
         line += f"; driver: {s['fault_text']}"
     return line
+
+
+def wait_for_status(lcm, channel: str = "HAND_STATUS", timeout: float = 5.0) -> bool:
+    """Blocks until one message arrives on `channel` of the DrakeLcm `lcm` (True) or `timeout`
+    s pass (False). A hardware run waits for the driver before it starts its clock (the
+    controller's approach, a calibration sweep are timed from t = 0)."""
+    got = [False]  # DrakeLcm cannot unsubscribe: the handler only sets a flag
+    lcm.Subscribe(channel, lambda data: got.__setitem__(0, True))
+    end = time.monotonic() + timeout
+    while not got[0] and time.monotonic() < end:
+        lcm.HandleSubscriptions(50)
+    return got[0]
