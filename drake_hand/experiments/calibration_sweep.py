@@ -93,7 +93,8 @@ def sweep_plan(scenario: Scenario, steps: int = 7, start: float = 0.2) -> SweepP
 class SweepRecord:
     """What the sweep measured: per sample (ToF rate) in the holds, `joint_angles` (K, 6) rad,
     `readings_mm` (K, 8), `configuration` (K,) its index in the plan; `stale_samples` the
-    samples of the holds left out because the status was stale (hardware)."""
+    samples of the holds left out because a source was stale (hardware: the interface held
+    the hand)."""
 
     joint_angles: np.ndarray
     readings_mm: np.ndarray
