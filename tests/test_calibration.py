@@ -47,3 +47,13 @@ def test_bad_shapes_refused():
     model = load_scenario()
     with pytest.raises(ValueError, match="joint_angles"):
         fit_tof_calibration(model, np.zeros((4, 6)), np.zeros((3, 8)))
+
+
+def test_a_dead_sensor_is_flagged_not_calibrated():
+    """A sensor that never reports a target in range gets no offset and is named."""
+    model, q, z = _sweep(5.0, OFFSETS)
+    z[:, 3] = 255.0
+    cal = fit_tof_calibration(model, q, z, cones_deg=CONES)
+    assert cal.used[3] == 0 and cal.offset_mm[3] == 0.0
+    assert cal.thin_sensors() == [3]
+    assert np.allclose(np.delete(cal.offset_mm, 3), np.delete(OFFSETS, 3), atol=0.5)

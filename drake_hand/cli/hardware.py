@@ -365,6 +365,10 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
                    f"{summary['samples']} samples, readings used per sensor {cal.used}"
                    + (f", {summary['stale_samples_dropped']} stale samples dropped"
                       if summary["stale_samples_dropped"] else ""))
+        for j in cal.thin_sensors():
+            typer.echo(f"warning: sensor {j + 1}'s offset rests on {cal.used[j]} usable readings "
+                       f"(a dead sensor, or its beam saw nothing in range during the sweep; "
+                       f"{'kept at 0' if cal.used[j] == 0 else 'unreliable'})", err=True)
         if run.truth is not None:
             typer.echo(f"against the simulated sensors: offsets {summary['offset_error_mm_rms']:.2f}"
                        f" mm RMS ({summary['offset_error_mm_max']:.2f} at most), cone "

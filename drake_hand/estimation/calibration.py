@@ -28,17 +28,24 @@ CONE_GRID_DEG = tuple(float(a) for a in np.arange(0.0, 12.5, 1.0))  # the coarse
 FINE_STEP_DEG = 0.25  # then +-3 steps of this about the coarse grid's best
 HUBER_MM = 3.0  # residuals beyond this count linearly (glitches, stray returns)
 MARGIN_MM = 5.0  # a reading within this of the range's ends is not used
+MIN_READINGS = 20  # a sensor whose offset rests on fewer usable readings is flagged
 
 
 @dc.dataclass
 class ToFCalibration:
     """Fitted per-sensor offsets (mm, 8) and the shared cone half-angle (deg); `used` (8,) the
-    readings each sensor's offset rests on; `cost` the Huber cost per cone of the grid."""
+    readings each sensor's offset rests on (a sensor with none keeps offset 0: not
+    calibrated); `cost` the Huber cost per cone of the grid."""
 
     offset_mm: list
     cone_half_angle_deg: float
     used: list
     cost: dict
+
+    def thin_sensors(self, minimum: int = MIN_READINGS) -> list[int]:
+        """Sensors (0-based) whose offset rests on fewer than `minimum` usable readings: a dead
+        sensor, or a beam that saw nothing within range during the sweep."""
+        return [j for j, n in enumerate(self.used) if n < minimum]
 
     def apply(self, scenario: Scenario) -> Scenario:
         """A copy of `scenario` whose filter uses this calibration."""

@@ -182,6 +182,7 @@ class CalibrationRun:
                "stale_samples_dropped": self.record.stale_samples,
                "configurations": int(len(self.plan.joint_angles)),
                "sweep_duration_s": self.plan.duration, "wall_s": self.wall_s,
+               "sensors_with_few_readings": c.thin_sensors(),
                "cone_cost": {f"{k:g}": v for k, v in c.cost.items()}, "truth": self.truth}
         if self.truth is not None:
             e = np.asarray(c.offset_mm) - np.asarray(self.truth["tof_offset_mm"])
@@ -271,6 +272,8 @@ def calibration_yaml(cal: ToFCalibration, header: str = "") -> str:
     """The calibration as scenario overrides (the `estimator:` fields it sets), for
     `--calibration FILE` or to paste into a scenario."""
     lines = [f"# {line}" for line in header.splitlines()]
+    lines += [f"# sensor {j + 1}: offset from {cal.used[j]} readings only (not calibrated if 0)"
+              for j in cal.thin_sensors()]
     lines += ["estimator:",
               "  tof_offset_mm: [" + ", ".join(f"{v:.2f}" for v in cal.offset_mm) + "]",
               f"  cone_half_angle_deg: {cal.cone_half_angle_deg:.2f}"]
