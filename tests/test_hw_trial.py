@@ -157,6 +157,7 @@ def test_emulated_hardware_loop_moves_the_object(scenario, tmp_path):
     phases = [row[1] for row in r["controller"]]
     assert 2 in phases  # decisions ran (PHASE_MPPI), while the Diagram kept the wall clock
     assert r["time"] < 90.0
+    assert r["world"] == {} and r["seeds"]["trial"] is None  # the nominal world, unseeded
     # The estimate (from what the driver published) follows the object toward the goal; at a
     # fast slide it may lag the truth by more than a centimetre, so compare progress, not pose.
     goal = np.asarray(scenario.object.goal_xy)

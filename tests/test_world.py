@@ -163,3 +163,22 @@ def test_calibration_gives_the_filter_the_drawn_sensors():
         load_scenario(data="estimator: {calibration: exact}")
     with pytest.raises(ScenarioError, match=r"estimator\.tof_offset_mm"):
         load_scenario(data="estimator: {tof_offset_mm: [1.0, 2.0]}")
+
+
+def test_emulate_simulates_the_world_that_the_seed_draws():
+    """`drake-hand emulate --seed N` builds the emulator's physics from trial N's world draw
+    (before, it ignored `world:` and simulated the nominal world)."""
+    import subprocess
+    import sys
+
+    from drake_hand.scenario import scenario_file
+    from drake_hand.station.world import sample_world
+
+    path = scenario_file("realistic.yaml")
+    out = subprocess.run([sys.executable, "-m", "drake_hand.cli", "emulate", "--scenario",
+                          str(path), "--seed", "2", "--duration", "0.3"], capture_output=True,
+                         text=True, timeout=120, check=True).stdout
+    drawn = sample_world(load_scenario(path).world, 2)
+    line = next(t for t in out.splitlines() if t.startswith("world of trial seed 2:"))
+    assert f"table_friction {round(drawn['table_friction'], 3)}" in line
+    assert f"tof_cone_half_angle_deg {round(drawn['tof_cone_half_angle_deg'], 3)}" in line
