@@ -14,7 +14,10 @@ from drake_hand.experiments import calibration_sweep as cs
 from drake_hand.scenario import ScenarioError, load_scenario, scenario_file, with_calibration
 
 STEPS = 4  # 16 configurations (37 s of sweep) in simulation
-EMULATED_STEPS = 3  # 9 configurations, 25 s of wall clock
+# 16 configurations (37 s of wall clock), on seed 6's world (noise 2.3 mm, 0.7 % glitches): a
+# real-time sweep samples what the scheduling gives it, and 3 x 3 left some sensor's offset on
+# 27 readings, 3-4 mm off in some runs.
+EMULATED_STEPS = 4
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +72,7 @@ def test_emulated_hardware_sweep_drops_what_the_silent_board_did_not_send(realis
     holds the hand, and the samples of that time are dropped and counted, not fitted."""
     third = cs.sweep_plan(realistic, EMULATED_STEPS).holds[2]
     fault = Fault("board", "silent", 1.5, float(third[0]) - 0.5)
-    run = cs.calibrate_emulated(realistic, tmp_path / "dev", seed=3, steps=EMULATED_STEPS,
+    run = cs.calibrate_emulated(realistic, tmp_path / "dev", seed=6, steps=EMULATED_STEPS,
                                 faults=[fault], echo=lambda *_: None)
     assert run.record.stale_samples > 0
     assert 2 not in set(run.record.configuration)
