@@ -399,11 +399,7 @@ def with_calibration(scenario: Scenario, filename: str | Path) -> Scenario:
     if scenario.estimator.calibration != "none":
         raise ScenarioError(f"estimator.calibration = {scenario.estimator.calibration!r} would "
                             f"replace the calibration of {path.name}; use 'none' with it")
-    _check_types(raw, Scenario, "", path.name)
-    try:
-        out = yaml_load_typed(schema=Scenario, data=text, defaults=scenario)
-    except Exception as e:
-        raise ScenarioError(f"{path.name}: {_first_line(e)}") from None
+    out = _load_onto(scenario, path.name, text, raw)
     validate(out)
     return out
 
@@ -423,14 +419,19 @@ def load_scenario(filename: str | Path | None = None, data: str | None = None) -
     for source, text in ((path.name, _read_text(path)), ("overrides", data)):
         if source == "overrides" and not data:
             continue
-        raw = _parse_mapping(source, text)
-        _check_types(raw, Scenario, "", source)
-        try:
-            scenario = yaml_load_typed(schema=Scenario, data=text, defaults=scenario)
-        except Exception as e:  # anything _check_types did not foresee: still one line
-            raise ScenarioError(f"{source}: {_first_line(e)}") from None
+        scenario = _load_onto(scenario, source, text, _parse_mapping(source, text))
     validate(scenario)
     return scenario
+
+
+def _load_onto(scenario: Scenario, source: str, text: str, raw: dict) -> Scenario:
+    """The YAML `text` (parsed: `raw`) loaded on top of `scenario` (not validated), every
+    type checked first; ScenarioError (one line naming `source`) otherwise."""
+    _check_types(raw, Scenario, "", source)
+    try:
+        return yaml_load_typed(schema=Scenario, data=text, defaults=scenario)
+    except Exception as e:  # anything _check_types did not foresee: still one line
+        raise ScenarioError(f"{source}: {_first_line(e)}") from None
 
 
 def _read_text(path: Path) -> str:

@@ -214,6 +214,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         sim_physics = meshcat = None
         from drake_hand.station.world import sample_world
 
+        drawn = sample_world(scn.world, seed)
         if physics == "sim":
             from drake_hand.emulation.sim_physics import SimulatedHandPhysics
 
@@ -225,7 +226,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             from drake_hand.experiments.seeds import seed_streams
             from drake_hand.station.world import station_scenario
 
-            world = station_scenario(scn, sample_world(scn.world, seed))
+            world = station_scenario(scn, drawn)
             world.tof.seed = seed_streams(seed)["tof"]
             sim_physics = SimulatedHandPhysics(world, cfg, meshcat=meshcat,
                                                realtime_rate=realtime_rate)
@@ -239,10 +240,10 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         typer.echo(f"board port: {hand.board_port}")
         typer.echo(f"physics: {physics}" + (f" (simulated station, realtime rate "
                                             f"{realtime_rate:g})" if sim_physics else ""))
-        if sim_physics is not None and sample_world(scn.world, seed):
+        if sim_physics is not None and drawn:
             typer.echo(f"world of trial seed {seed}: " + ", ".join(
                 f"{k} {np.round(v, 3).tolist() if isinstance(v, list) else round(v, 3)}"
-                for k, v in sample_world(scn.world, seed).items()))
+                for k, v in drawn.items()))
         drv = drv_thread = None
         try:
             if lcm_url is not None:

@@ -123,14 +123,8 @@ def run_calibration_sweep(scenario: Scenario, plan: SweepPlan, hardware: bool = 
     if hardware:
         if on_start is not None:
             on_start()
-        wall0 = time.monotonic()
-        t = 0.0
-        while t < plan.duration:
-            if on_step is not None:
-                on_step()
-            t = min(plan.duration, max(sim.context.get_time(), time.monotonic() - wall0))
-            sim.advance_to(t)
-            time.sleep(max(0.0, wall0 + t + step - time.monotonic()))
+        for _ in sim.advance_with_wall_clock(plan.duration, on_step, step):
+            pass
     else:
         sim.advance_to(plan.duration)
     logs = [lg.FindLog(sim.context) for lg in loggers]

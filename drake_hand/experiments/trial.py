@@ -303,15 +303,10 @@ def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 
     stale_port = parts.diagram.GetOutputPort("hand.status_stale")
     diag_port = parts.diagram.GetOutputPort("controller.diagnostics")
     estimates, controller = [], []
-    wall0 = time.monotonic()
     next_report = 0.0
     t = 0.0
     try:
-        while t < duration:
-            if on_step is not None:
-                on_step()
-            t = min(duration, max(root.get_time(), time.monotonic() - wall0))
-            sim.advance_to(t)
+        for t in sim.advance_with_wall_clock(duration, on_step, step):
             if t >= next_report - 1e-9:
                 next_report += report_period
                 est = np.asarray(est_port.Eval(root))
@@ -323,7 +318,6 @@ def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 
                      + ("  STATUS STALE: motion stopped, brakes engaged" if stale else ""))
                 if until is not None and until():
                     break
-            time.sleep(max(0.0, wall0 + t + step - time.monotonic()))
     except KeyboardInterrupt:
         echo(f"interrupted at t = {t:.1f} s (the driver holds the hand once commands stop)")
     return {"parts": parts, "sim": sim, "time": t, "estimates": estimates,

@@ -11,6 +11,8 @@ On the hardware interface there is no plant and `StationSimulator` simply advanc
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 
@@ -79,3 +81,19 @@ class StationSimulator:
             if callback is not None:
                 callback(t)
         return True
+
+    def advance_with_wall_clock(self, duration: float, on_step=None, step: float = 1.0 / 30.0):
+        """Keeps the Diagram's time on the wall clock for `duration` s (a hardware run):
+        every `step` s calls `on_step()` (e.g. an in-process driver's step), advances to the
+        wall time since the first iteration (never backwards, at most `duration`) and yields
+        that time; the caller may stop early by leaving the loop."""
+        wall0 = time.monotonic()
+        t = 0.0
+        while t < duration:
+            if on_step is not None:
+                on_step()
+            t = min(duration, max(self.context.get_time(), time.monotonic() - wall0))
+            self.advance_to(t)
+            yield t
+            time.sleep(max(0.0, wall0 + t + step - time.monotonic()))
+
