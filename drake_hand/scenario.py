@@ -107,6 +107,11 @@ class EncoderConfig:
     rate_hz: float = 30.0
 
 
+# The largest mounting error a scenario may give a ToF sensor (deg; tof.mount_error_deg,
+# world.tof_mount_error_deg): beyond it a beam no longer points where its module's design says.
+MAX_MOUNT_ERROR_DEG = 20.0
+
+
 @dc.dataclass
 class ToFConfig:
     """VL6180X model. Ranges in mm; noise and glitch figures are estimates (see hardware.md)."""
@@ -128,6 +133,10 @@ class ToFConfig:
     # Per-sensor range offset (mm, 8 entries in the station's beam order, added to the true
     # distance before noise; empty = none): a residual calibration error.
     offset_mm: list[float] = dc.field(default_factory=list)
+    # Per-sensor mounting error (deg, 16 entries: for each sensor in the station's beam order
+    # a rotation about its frame's x axis, then about its y axis; empty = none): the beam
+    # points off the model's direction by about the two angles' root sum of squares.
+    mount_error_deg: list[float] = dc.field(default_factory=list)
     seed: int = 0
 
 
@@ -330,6 +339,10 @@ class WorldConfig:
     servo_current_limit: WorldValue = None  # A
     # Per-sensor range offset (mm): a value is every sensor's; a range is drawn per sensor.
     tof_offset_mm: WorldValue = None
+    # How far each sensor's beam points off its model direction (deg), about an axis across
+    # the beam drawn per sensor (uniform in azimuth): a value is every sensor's tilt, a range
+    # draws each sensor's tilt from it (lands in tof.mount_error_deg).
+    tof_mount_error_deg: WorldValue = None
 
 
 @dc.dataclass
@@ -726,6 +739,12 @@ def validate(s: Scenario) -> None:
     _one_of("tof.mode", t.mode, ("proximity", "tactile"))
     if t.offset_mm:
         _length("tof.offset_mm", t.offset_mm, 8)
+    if t.mount_error_deg:
+        _length("tof.mount_error_deg", t.mount_error_deg, 16)
+        if not all(math.isfinite(v) and abs(v) <= MAX_MOUNT_ERROR_DEG
+                   for v in t.mount_error_deg):
+            raise ScenarioError(f"tof.mount_error_deg values must be finite and within "
+                                f"+-{MAX_MOUNT_ERROR_DEG:g} deg, got {t.mount_error_deg}")
     _positive("tof.d_tact_max_mm", t.d_tact_max_mm)
     _validate_fingertip(s.fingertip)
     e = s.estimator
@@ -824,6 +843,7 @@ _WORLD_BOUNDS = {
     "tof_cone_half_angle_deg": (0.0, 45.0, True),
     "servo_current_limit": (0.0, math.inf, False),
     "tof_offset_mm": (-math.inf, math.inf, True),
+    "tof_mount_error_deg": (0.0, MAX_MOUNT_ERROR_DEG, True),
 }
 
 

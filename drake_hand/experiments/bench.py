@@ -38,15 +38,17 @@ from drake_hand.sensing.vl6180x import readings_from_distances
 
 class GraspData:
     """Noise-model readings (8, mm) of the full scene at joints q6 and object pose (x, y, th),
-    with the scenario's per-sensor `tof.offset_mm` added to the distances as the simulated
-    sensor (`ToFSensorSystem`) adds them."""
+    with the scenario's per-sensor `tof.offset_mm` added to the distances and its
+    `tof.mount_error_deg` turning the beams, as the simulated sensor (`ToFSensorSystem`)
+    does."""
 
     def __init__(self, scenario):
         self.scenario = scenario
         plant, sg, h, self._diagram = make_hand_plant(scenario)
         self.plant, self.h = plant, h
         self.ctx = plant.CreateDefaultContext()
-        self.beams = BeamGeometry.from_plant(plant, sg, h)
+        self.beams = BeamGeometry.from_plant(plant, sg, h).with_mount_errors(
+            scenario.tof.mount_error_deg)  # as ToFSensorSystem mounts them
 
     def true_mm(self, q6, pose) -> np.ndarray:
         p, ctx, h = self.plant, self.ctx, self.h

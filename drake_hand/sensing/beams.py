@@ -14,6 +14,7 @@ import dataclasses as dc
 
 import numpy as np
 from pydrake.geometry import Role
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.tree import BodyIndex
 
 from drake_hand.geometry.raycast import (
@@ -65,6 +66,19 @@ class BeamGeometry:
             sensor_body_frame_ids=[plant.GetBodyFrameIdOrThrow(b) for b in sensor_bodies],
             is_object_target=np.array(is_obj, dtype=bool),
         )
+
+    def with_mount_errors(self, mount_error_deg) -> "BeamGeometry":
+        """This geometry with each sensor frame turned by its mounting error: `mount_error_deg`
+        (16 values, deg) is, per sensor in beam order, a rotation about the sensor frame's x
+        axis and then one about its (new) y axis; the beam (the frame's z axis) tilts by about
+        the two angles' root sum of squares. Empty: this geometry unchanged."""
+        a = np.deg2rad(np.asarray(mount_error_deg, float)).reshape(-1, 2)
+        if a.size == 0:
+            return self
+        X_BS = [X @ RigidTransform(RotationMatrix.MakeXRotation(rx)
+                                   @ RotationMatrix.MakeYRotation(ry))
+                for X, (rx, ry) in zip(self.X_BS, a, strict=True)]
+        return dc.replace(self, X_BS=X_BS)
 
     # ------------------------------------------------------------------ poses
     def rays_from_query(self, query_object):

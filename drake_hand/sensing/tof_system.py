@@ -22,13 +22,15 @@ class ToFSensorSystem(LeafSystem):
       `range_true` (8, mm): noise-free distance to the nearest hit, inf -> 255;
       `status` (8): VL6180X range status codes;
       `beam_origins` (24) and `beam_hits` (24): W-frame points (m) for drawing the beams.
-    The noise stream is a pure function of (seed, sample count), so runs are reproducible and
-    the only state is the sample counter in the Context.
+    The beams are `beams` turned by `cfg.mount_error_deg` (the modules as mounted; the
+    estimator's model keeps the design's directions). The noise stream is a pure function of
+    (seed, sample count), so runs are reproducible and the only state is the sample counter in
+    the Context.
     """
 
     def __init__(self, beams: BeamGeometry, cfg: ToFConfig):
         super().__init__()
-        self._beams = beams
+        self._beams = beams.with_mount_errors(cfg.mount_error_deg)  # the modules as mounted
         self._cfg = cfg
         self._cone = np.deg2rad(cfg.cone_half_angle_deg)
         self._offset_mm = (np.asarray(cfg.offset_mm, float) if cfg.offset_mm

@@ -17,7 +17,8 @@ from drake_hand.scenario import Box, Capsule, Cylinder, Scenario, Sphere, WorldC
 
 WORLD_STREAM = 0x574F524C  # "WORL"; the same constant as experiments/seeds.py records
 NUM_SENSORS = 8
-PER_SENSOR = {"tof_offset_mm": 1}  # fields drawn per sensor -> their sub-stream
+PER_SENSOR = {"tof_offset_mm": 1, "tof_mount_error_deg": 2}  # fields drawn per sensor -> sub-stream
+MOUNT_AXIS_STREAM = 3  # the sub-stream of the mounting errors' axes (azimuth across the beam)
 
 
 def sample_world(world: WorldConfig, seed: int | None) -> dict:
@@ -37,12 +38,23 @@ def sample_world(world: WorldConfig, seed: int | None) -> dict:
             u8 = np.random.default_rng([seed, WORLD_STREAM, PER_SENSOR[f.name]]).uniform(
                 size=NUM_SENSORS)
             out[f.name] = [float(lo + x * (hi - lo)) for x in u8]
+            if f.name == "tof_mount_error_deg":
+                out[f.name] = _mount_rotations(out[f.name], seed)
         elif isinstance(v, list):
             lo, hi = float(v[0]), float(v[1])
             out[f.name] = lo + u * (hi - lo)
         else:
             out[f.name] = float(v)
     return out
+
+
+def _mount_rotations(tilts_deg, seed: int) -> list[float]:
+    """tof.mount_error_deg (16 values, deg: about each sensor frame's x, then y) for beams
+    tilted by `tilts_deg` (8) about axes across the beam at azimuths drawn uniformly from the
+    seed's `MOUNT_AXIS_STREAM`."""
+    phi = np.random.default_rng([seed, WORLD_STREAM, MOUNT_AXIS_STREAM]).uniform(
+        0.0, 2.0 * np.pi, size=NUM_SENSORS)
+    return [float(v) for t, p in zip(tilts_deg, phi) for v in (t * np.cos(p), t * np.sin(p))]
 
 
 def _scaled(shape, k: float):
@@ -67,6 +79,7 @@ WORLD_TARGETS = {
     "tof_glitch_probability": ("tof", "glitch_probability"),
     "tof_cone_half_angle_deg": ("tof", "cone_half_angle_deg"),
     "tof_offset_mm": ("tof", "offset_mm"),
+    "tof_mount_error_deg": ("tof", "mount_error_deg"),
     "servo_current_limit": ("servo", "current_limit"),
 }
 assert set(WORLD_TARGETS) | {"object_scale"} == {f.name for f in dc.fields(WorldConfig)}
