@@ -38,6 +38,11 @@ def test_sample_world_ranges_from_the_seed():
     ("world: {object_mass: 0}", "world.object_mass"),
     ("world: {tof_glitch_probability: [0.0, 1.5]}", "world.tof_glitch_probability"),
     ("world: {tof_cone_half_angle_deg: 45}", "world.tof_cone_half_angle_deg"),
+    ("world: {tof_mount_error_deg: [-1.0, 2.0]}", "world.tof_mount_error_deg"),
+    ("world: {tof_mount_error_deg: 25.0}", "world.tof_mount_error_deg"),
+    ("tof: {mount_error_deg: [1.0, 2.0]}", "tof.mount_error_deg"),
+    ("tof: {mount_error_deg: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, "
+     "0.0, 0.0, 30.0]}", "tof.mount_error_deg"),
 ])
 def test_bad_world_names_the_field(text, field):
     with pytest.raises(ScenarioError, match=field.replace(".", r"\.")):
@@ -112,6 +117,63 @@ def test_tof_offset_per_sensor():
         "tof_offset_mm"] == [2.0] * 8
     with pytest.raises(ScenarioError, match=r"tof\.offset_mm"):
         load_scenario(data="tof: {offset_mm: [1.0, 2.0]}")
+
+
+def test_mount_errors_tilt_each_beam_by_its_draw():
+    """Each sensor's beam turns by the tilt drawn for it (the angle between the mounted and the
+    design direction, closed form), about an axis across the beam; the origins stay; the other
+    fields' draws are those of the world without the tilts; the filter's model keeps the
+    design's beams."""
+    from drake_hand.estimation.particle_filter import ParticleFilterEstimator
+    from drake_hand.experiments.bench import GraspData
+    from drake_hand.hand.grasp import preset_grasp
+
+    base = load_scenario("diagrams/realistic.yaml")
+    s = load_scenario("diagrams/realistic_mounting.yaml")
+    w = sample_world(s.world, 10003)
+    rot = np.asarray(w.pop("tof_mount_error_deg")).reshape(8, 2)
+    assert w == sample_world(base.world, 10003)  # the same world, plus the tilts
+    tilt = np.hypot(rot[:, 0], rot[:, 1])
+    assert np.all((tilt >= 0.0) & (tilt <= 3.0 + 1e-9)) and len(set(tilt)) == 8
+    station = station_scenario(s, sample_world(s.world, 10003))
+    q = preset_grasp(s)
+    rays = []
+    for g in (GraspData(s), GraspData(station)):
+        for j, v in zip(g.h.joints, q):
+            j.set_angle(g.ctx, float(v))
+        rays.append(g.beams.rays_from_plant(g.plant, g.ctx))
+    (o0, d0), (o1, d1) = rays
+    angle = np.degrees(np.arccos(np.clip(np.sum(d0 * d1, axis=1), -1.0, 1.0)))
+    # Rx(a) Ry(b) turns z by arccos(cos a cos b): the root sum of squares for small angles.
+    want = np.degrees(np.arccos(np.cos(np.radians(rot[:, 0])) * np.cos(np.radians(rot[:, 1]))))
+    np.testing.assert_allclose(angle, want, atol=1e-6)
+    np.testing.assert_allclose(angle, tilt, rtol=2e-3)
+    np.testing.assert_allclose(o1, o0, atol=1e-15)
+    est = ParticleFilterEstimator(s)  # the nominal scenario: the design's directions
+    np.testing.assert_allclose(est._sensor.hand_view(q).directions, d0, atol=1e-12)
+
+
+def test_mount_errors_reach_the_station_sensors(scenario, harness_factory):
+    """The station's sensors cast the mounted beams: their noise-free readings are the mounted
+    geometry's distances, and those differ from the design's where a beam meets the object's
+    curved side off its axis."""
+    from drake_hand.experiments.bench import GraspData
+    from drake_hand.sensing.beams import BeamGeometry
+
+    scenario.tof.noise_std_mm = 0.0
+    scenario.tof.glitch_probability = 0.0
+    scenario.tof.mount_error_deg = [3.0, -2.0] * 8
+    plant, sg, handles, _ = make_hand_plant(scenario)
+    o, d = BeamGeometry.from_plant(plant, sg, handles).rays_from_plant(
+        plant, plant.CreateDefaultContext())
+    scenario.object.initial_xy = list((o[1] + 0.07 * d[1])[:2])  # in front of beams 0-2
+    h = harness_factory(scenario)  # the readings of the initial state (its first sample)
+    true = np.asarray(h.out("sim.tof_range_true"))
+    q, pose = h.q(), np.asarray(h.out("sim.object_pose"))
+    mounted, design = GraspData(scenario), GraspData(load_scenario())
+    np.testing.assert_allclose(true, np.minimum(mounted.true_mm(q, pose), 255.0), atol=1e-9)
+    assert np.sum(true < 150) >= 2, true
+    assert np.max(np.abs(true - np.minimum(design.true_mm(q, pose), 255.0))) > 1.0
 
 
 def test_tof_offset_shifts_readings(scenario, harness_factory):
