@@ -12,7 +12,11 @@ of wall clock each).
 
     python docs/analysis/calibration_sweep.py [--emulated 3]
 
-Output: docs/results/oracle_calibration/calibration_sweep.txt.
+Output: docs/results/oracle_calibration/calibration_sweep.txt. With `--scenario F
+--kinematic-only` the kinematic sweep alone in another world, e.g. with the beams' mounting
+errors (`--scenario diagrams/realistic_mounting.yaml`:
+docs/results/unmodeled_mounting/calibration_kinematic.txt); the truth there has no direction
+term, so what the fit absorbs of the tilts shows as offset and cone error.
 """
 
 import argparse
@@ -45,26 +49,35 @@ def summary(name, rows) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--emulated", type=int, default=0)
+    ap.add_argument("--scenario", default=str(scenario_file("realistic.yaml")))
+    ap.add_argument("--kinematic-only", action="store_true")
     args = ap.parse_args()
-    realistic = load_scenario(scenario_file("realistic.yaml"))
+    realistic = load_scenario(args.scenario)
     arms = {"through the station (drake-hand calibrate)": [], "kinematic (calibration: sweep)": [],
             "through the emulated hardware": []}
     for seed in SEEDS:
-        run = cs.calibrate_simulated(realistic, seed=seed, steps=7)
-        truth = run.truth
         sensing = station_scenario(realistic, sample_world(realistic.world, seed))
         kin = cs.simulated_calibration(realistic, sensing, seed_streams(seed)["tof"])
-        rows = [("through the station (drake-hand calibrate)", run.calibration),
-                ("kinematic (calibration: sweep)", kin)]
+        rows = [("kinematic (calibration: sweep)", kin)]
+        if args.kinematic_only:
+            truth = cs.sensor_truth(sensing)
+            tilts = np.hypot(*np.reshape(sensing.tof.mount_error_deg or [0.0] * 16, (8, 2)).T)
+            print(f"seed {seed}: drawn cone {truth['cone_half_angle_deg']:.2f} deg, offsets "
+                  f"{np.round(truth['tof_offset_mm'], 2)} mm, tilts {np.round(tilts, 2)} deg",
+                  flush=True)
+        else:
+            run = cs.calibrate_simulated(realistic, seed=seed, steps=7)
+            truth = run.truth
+            rows.insert(0, ("through the station (drake-hand calibrate)", run.calibration))
         if seed < args.emulated:
             with tempfile.TemporaryDirectory() as d:
                 em = cs.calibrate_emulated(realistic, Path(d), seed=seed, steps=7,
                                            echo=lambda *_: None)
             rows.append(("through the emulated hardware", em.calibration))
-        line = (f"seed {seed}: drawn cone {truth['cone_half_angle_deg']:.2f} deg, offsets "
-                f"{np.round(truth['tof_offset_mm'], 2)} mm; {len(run.record.readings_mm)} "
-                f"samples in {run.plan.duration:.0f} s of sweep")
-        print(line, flush=True)
+        if not args.kinematic_only:
+            print(f"seed {seed}: drawn cone {truth['cone_half_angle_deg']:.2f} deg, offsets "
+                  f"{np.round(truth['tof_offset_mm'], 2)} mm; {len(run.record.readings_mm)} "
+                  f"samples in {run.plan.duration:.0f} s of sweep", flush=True)
         for name, cal in rows:
             e, c = errors(cal, truth)
             arms[name].append((e, c))

@@ -10,11 +10,15 @@ the drawn offsets and cone; then, at that trial's still grasps (`task_grasp_floo
 filter's error with the trial's realistic sensing for the nominal filter, the fitted
 calibration and the exact one (the drawn values).
 
-    python docs/analysis/tof_calibration.py
+    python docs/analysis/tof_calibration.py [--mounting diagrams/realistic_mounting.yaml]
 
-Output: docs/results/oracle_calibration/tof_calibration.txt.
+Output: docs/results/oracle_calibration/tof_calibration.txt. With `--mounting F` each trial's
+sensors also get the beam tilts that F's `world.tof_mount_error_deg` draws for its seed (the
+other fields are the trial's own draws): docs/results/unmodeled_mounting/tof_calibration.txt.
+The "exact calibration" then gives the drawn offsets and cone, not the tilts.
 """
 
+import argparse
 import copy
 import glob
 import json
@@ -26,9 +30,14 @@ from task_grasp_floor import DEFAULT_DIRS, filter_error_mm, still_grasps, world_
 from drake_hand.experiments.seeds import seed_streams
 from drake_hand.experiments.calibration_sweep import simulated_calibration
 from drake_hand.scenario import load_scenario
+from drake_hand.station.world import sample_world
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--mounting", default=None)
+    args = ap.parse_args()
+    mounting = load_scenario(args.mounting).world if args.mounting else None
     nominal = load_scenario()
     nominal.world = type(nominal.world)()
     rows, fits = [], []
@@ -36,6 +45,9 @@ def main() -> None:
         trial = json.load(open(path))
         world = trial["world"]
         sensing = world_sensing(nominal, world)
+        if mounting is not None:
+            sensing.tof.mount_error_deg = sample_world(mounting, trial["seed"])[
+                "tof_mount_error_deg"]
         # as `estimator.calibration: sweep` calibrates in the trial (the trial's ToF seed)
         cal = simulated_calibration(nominal, sensing, seed_streams(trial["seed"])["tof"])
         err = np.asarray(cal.offset_mm) - np.asarray(world["tof_offset_mm"])

@@ -196,7 +196,8 @@ def simulated_sensors(scenario: Scenario, seed: int) -> Scenario:
     return s
 
 
-def _truth(sensors: Scenario) -> dict:
+def sensor_truth(sensors: Scenario) -> dict:
+    """The simulated sensors' own offsets (mm, 8) and cone (deg) that a fit should find."""
     t = sensors.tof
     return {"tof_offset_mm": [float(v) for v in (t.offset_mm or [0.0] * NUM_BEAMS)],
             "cone_half_angle_deg": float(t.cone_half_angle_deg if t.cone_rays > 1 else 0.0)}
@@ -215,7 +216,7 @@ def calibrate_simulated(scenario: Scenario, seed: int = 0, steps: int = 7) -> Ca
     wall0 = time.monotonic()
     sensors = simulated_sensors(scenario, seed)
     plan = sweep_plan(scenario, steps)
-    return _fit(scenario, run_calibration_sweep(sensors, plan), plan, _truth(sensors), wall0)
+    return _fit(scenario, run_calibration_sweep(sensors, plan), plan, sensor_truth(sensors), wall0)
 
 
 def calibrate_emulated(scenario: Scenario, link_dir, seed: int = 0, steps: int = 7,
@@ -242,7 +243,7 @@ def calibrate_emulated(scenario: Scenario, link_dir, seed: int = 0, steps: int =
             schedule.stop()
     finally:
         rig.close()
-    return _fit(scenario, record, plan, _truth(sensors), wall0)
+    return _fit(scenario, record, plan, sensor_truth(sensors), wall0)
 
 
 def calibrate_hardware(scenario: Scenario, lcm, hardware_config=None,
