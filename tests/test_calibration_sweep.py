@@ -69,13 +69,19 @@ def test_nominal_sensors_need_no_calibration():
 
 def test_emulated_hardware_sweep_drops_what_the_silent_board_did_not_send(realistic, tmp_path):
     """The board goes silent for 1.5 s during the third configuration's hold: the interface
-    holds the hand, and the samples of that time are dropped and counted, not fitted."""
+    holds the hand, and the samples of that time are dropped and counted, not fitted; no board
+    report is fitted twice."""
     third = cs.sweep_plan(realistic, EMULATED_STEPS).holds[2]
     fault = Fault("board", "silent", 1.5, float(third[0]) - 0.5)
     run = cs.calibrate_emulated(realistic, tmp_path / "dev", seed=6, steps=EMULATED_STEPS,
                                 faults=[fault], echo=lambda *_: None)
     assert run.record.stale_samples > 0
     assert 2 not in set(run.record.configuration)
+    # Statuses are not in step with the board's reports, so a sample can carry the report of
+    # the sample before (27 of 135 in one run here): those are dropped and counted, and each
+    # report is fitted once.
+    gaps = np.diff(run.record.report_time)
+    assert np.all(np.abs(gaps) > 0.25 / realistic.tof.rate_hz), np.sort(np.abs(gaps))[:5]
     rms, worst, cone = _errors(run)
     assert rms < 1.5 and worst < 3.0 and cone < 1.5, run.summary()
 

@@ -365,7 +365,10 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         typer.echo(f"cone half-angle: {cal.cone_half_angle_deg:.2f} deg; "
                    f"{summary['samples']} samples, readings used per sensor {cal.used}"
                    + (f", {summary['stale_samples_dropped']} stale samples dropped"
-                      if summary["stale_samples_dropped"] else ""))
+                      if summary["stale_samples_dropped"] else "")
+                   + (f", {summary['repeated_samples_dropped']} samples dropped that repeated "
+                      "the board report before them" if summary["repeated_samples_dropped"]
+                      else ""))
         for j in cal.thin_sensors():
             typer.echo(f"warning: sensor {j + 1}'s offset rests on {cal.used[j]} usable readings "
                        f"(a dead sensor, or its beam saw nothing in range during the sweep; "

@@ -94,12 +94,17 @@ class SweepRecord:
     """What the sweep measured: per sample (ToF rate) in the holds, `joint_angles` (K, 6) rad,
     `readings_mm` (K, 8), `configuration` (K,) its index in the plan; `stale_samples` the
     samples of the holds left out because a source was stale (hardware: the interface held
-    the hand)."""
+    the hand); `repeated_samples` those left out because they carried the board report of the
+    sample before (hardware: statuses and samples are not in step with the board's reports,
+    so a report can be read twice; each is fitted once); `report_time` (K,) when the driver
+    received each kept sample's board report (s, driver clock; NaN in simulation)."""
 
     joint_angles: np.ndarray
     readings_mm: np.ndarray
     configuration: np.ndarray
     stale_samples: int
+    repeated_samples: int = 0
+    report_time: np.ndarray | None = None
 
 
 def run_calibration_sweep(scenario: Scenario, plan: SweepPlan, hardware: bool = False,
@@ -117,6 +122,7 @@ def run_calibration_sweep(scenario: Scenario, plan: SweepPlan, hardware: bool = 
     names = ["hand.joint_position_measured", "hand.tof_range_measured"]
     if hardware:
         names.append("hand.command_held")  # any source stale: the status, the board, a servo
+        names.append("hw.board_report_time")  # which board report a sample carries
     loggers = [LogVectorOutput(station.GetOutputPort(n), b, period) for n in names]
     sim = StationSimulator(b.Build(), scenario)
     sim.initialize()
@@ -132,11 +138,18 @@ def run_calibration_sweep(scenario: Scenario, plan: SweepPlan, hardware: bool = 
     inside = (t[:, None] >= plan.holds[None, :, 0]) & (t[:, None] < plan.holds[None, :, 1])
     used = inside.any(axis=1)
     stale = np.zeros_like(used)
+    repeated = np.zeros_like(used)
+    report = np.full(len(t), np.nan)
     if hardware:
         stale = logs[2].data()[0] > 0.5
-    keep = used & ~stale
+        # The same report's time, read from two statuses, differs by the jitter between the
+        # driver's clock reads (microseconds); successive reports are a ToF period apart.
+        report = logs[3].data()[0]
+        repeated[1:] = np.abs(np.diff(report)) < 0.25 * period
+    keep = used & ~stale & ~repeated
     return SweepRecord(logs[0].data().T[keep], logs[1].data().T[keep],
-                       np.argmax(inside, axis=1)[keep], int(np.sum(used & stale)))
+                       np.argmax(inside, axis=1)[keep], int(np.sum(used & stale)),
+                       int(np.sum(used & ~stale & repeated)), report[keep])
 
 
 def simulated_calibration(model: Scenario, sensing: Scenario, seed: int) -> ToFCalibration:
@@ -174,6 +187,7 @@ class CalibrationRun:
         out = {"tof_offset_mm": c.offset_mm, "cone_half_angle_deg": c.cone_half_angle_deg,
                "readings_used_per_sensor": c.used, "samples": int(len(self.record.readings_mm)),
                "stale_samples_dropped": self.record.stale_samples,
+               "repeated_samples_dropped": self.record.repeated_samples,
                "configurations": int(len(self.plan.joint_angles)),
                "sweep_duration_s": self.plan.duration, "wall_s": self.wall_s,
                "sensors_with_few_readings": c.thin_sensors(),

@@ -113,6 +113,10 @@ class StatusSnapshot:
     received: bool = False
     arrival_time: float = -math.inf  # Diagram time, s
     utime: int = 0
+    # When the driver received the board report this status carries (driver wall clock, s
+    # since the Unix epoch: utime less board_age; -inf if none): in two statuses that carry
+    # the same report it differs only by the jitter between the driver's clock reads.
+    board_report_time: float = -math.inf
     raw: bytes = b""
     joint_position: np.ndarray = dc.field(default_factory=lambda: np.zeros(6))
     tof_range_mm: np.ndarray = dc.field(default_factory=lambda: np.full(8, 255.0))
@@ -135,6 +139,8 @@ class StatusSnapshot:
             f[f"command_clamped_{side}"] = float(msg.command_clamped[i])
         return StatusSnapshot(
             received=True, arrival_time=t, utime=int(msg.utime), raw=raw,
+            board_report_time=(msg.utime * 1e-6 - msg.board_age if msg.board_age >= 0.0
+                               else -math.inf),
             joint_position=np.asarray(msg.joint_position, float),
             tof_range_mm=np.asarray(msg.tof_range_mm, float),
             tof_status=np.asarray(msg.tof_status, float),
@@ -177,6 +183,7 @@ class StatusDecoder(LeafSystem):
         vec("motor_velocity", 2, lambda s: s.motor_velocity)
         vec("motor_current", 2, lambda s: s.motor_current)
         vec("status_received", 1, lambda s: [float(s.received)])
+        vec("board_report_time", 1, lambda s: [s.board_report_time])
         self.DeclareVectorOutputPort("status_age", 1, self._calc_age,
                                      {self.time_ticket(), self.abstract_state_ticket(self._state)})
         self.DeclareVectorOutputPort("status_stale", 1, self._calc_stale,
@@ -336,7 +343,7 @@ def MakeHardwareInterface(scenario, meshcat=None, lcm=None,
                  "tof_status", "status_age", "status_stale", "fault_flags"):
         builder.ExportOutput(dec.GetOutputPort(name), f"hand.{name}")
     builder.ExportOutput(enc.GetOutputPort("command_held"), "hand.command_held")
-    for name in ("brake_state", "motor_velocity", "motor_current"):
+    for name in ("brake_state", "motor_velocity", "motor_current", "board_report_time"):
         builder.ExportOutput(dec.GetOutputPort(name), f"hw.{name}")
     builder.ExportOutput(dec.GetOutputPort("hand_status"), "hw.status")
     builder.ExportOutput(enc.GetOutputPort("motor_position_commanded"),
