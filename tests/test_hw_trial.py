@@ -137,6 +137,9 @@ def test_run_hardware_trial(scenario, tmp_path):
     est = np.array(r["estimates"])
     assert np.all(np.linalg.norm(est[:, 1:3] - scenario.object.initial_xy, axis=1) < 0.015)
     assert np.abs(goals).max() > 0.3, goals  # the approach's first stage reached the servos
+    # every 30 Hz update either used a board report it had not used or was skipped and counted
+    assert 55 <= r["estimator_updates"] + r["estimator_repeated_samples"] <= 61, r
+    assert r["estimator_updates"] >= 30, r
 
 
 def test_emulated_hardware_loop_moves_the_object(scenario, tmp_path):

@@ -54,7 +54,7 @@ def test_ports_and_names():
     est = make_estimator(s)
     assert est.get_name() == "estimator"
     for name in ("joint_position_measured", "tof_range_measured",
-                 "predicted_object_displacement", "object_pose_true"):
+                 "predicted_object_displacement", "object_pose_true", "sample_time"):
         assert est.HasInputPort(name)
     sizes = {"object_pose_estimated": 3, "object_pose_covariance": 9, "rejected_readings": 1,
              "effective_sample_size": 1}
@@ -68,6 +68,56 @@ def test_ports_and_names():
     P = est.GetOutputPort("particles").Eval(ctx)
     assert P.shape == (1000, 2)
     np.testing.assert_allclose(P.mean(axis=0), TRUTH[:2], atol=1e-3)
+
+
+def test_a_sample_is_weighed_once(grasp):
+    """With `sample_time` connected (the hand's board report time), an update whose readings
+    carry the sample time of the last update is skipped and counted; a new sample is used. On
+    the hand the driver's statuses are not in step with the board's reports, so without this
+    a report read twice would be weighed twice. Unconnected (simulation), every update runs."""
+    s, data, q = grasp
+    est = ParticleFilterEstimator(s)
+    ctx = est.CreateDefaultContext()
+    est.GetInputPort("joint_position_measured").FixValue(ctx, q)
+    est.GetInputPort("tof_range_measured").FixValue(ctx, data.readings(q, TRUTH,
+                                                                       np.random.default_rng(0)))
+    sample = est.GetInputPort("sample_time").FixValue(ctx, [100.0])
+    sim = Simulator(est, ctx)
+    sim.Initialize()
+    period = est.period
+    sim.AdvanceTo(4.5 * period)  # updates at 1 ms + k periods: the first uses sample 100.0
+    st = est.get_state(ctx)
+    assert (st.step, st.repeated_samples, st.sample_time) == (1, 4, 100.0)
+    sample.GetMutableData().set_value(np.array([100.0 + 0.1 * period]))  # jitter: the same
+    sim.AdvanceTo(5.5 * period)
+    assert (est.get_state(ctx).step, est.get_state(ctx).repeated_samples) == (1, 5)
+    sample.GetMutableData().set_value(np.array([100.0 + period]))  # the next report
+    sim.AdvanceTo(6.5 * period)
+    assert (est.get_state(ctx).step, est.get_state(ctx).repeated_samples) == (2, 5)
+    free = ParticleFilterEstimator(s)  # not connected: every update runs
+    fctx = free.CreateDefaultContext()
+    free.GetInputPort("joint_position_measured").FixValue(fctx, q)
+    free.GetInputPort("tof_range_measured").FixValue(fctx, np.full(8, 255.0))
+    fsim = Simulator(free, fctx)
+    fsim.Initialize()
+    fsim.AdvanceTo(4.5 * period)
+    assert (free.get_state(fctx).step, free.get_state(fctx).repeated_samples) == (5, 0)
+
+
+def test_the_hand_feeds_the_filter_its_board_report_times():
+    """The hardware station's `hw.board_report_time` reaches the estimator's `sample_time`;
+    the simulated station has no such port and leaves it unconnected."""
+    from drake_hand.experiments.trial import build_trial_diagram
+    from pydrake.lcm import DrakeLcm
+
+    s = load_scenario()
+    s.controller.rollout_processes = 1
+    for hardware, connected in ((False, False), (True, True)):
+        kw = dict(hardware=True, lcm=DrakeLcm("memq://")) if hardware else {}
+        parts = build_trial_diagram(s, **kw)
+        ctx = parts.diagram.CreateDefaultContext()
+        port = parts.estimator.GetInputPort("sample_time")
+        assert port.HasValue(parts.estimator.GetMyContextFromRoot(ctx)) == connected
 
 
 def test_converges_at_preset_grasp_station():

@@ -69,6 +69,10 @@ log = logging.getLogger(__name__)
 
 ESTIMATOR_NAME = "estimator"
 NUM_JOINTS = 6
+# With `sample_time` connected, the motion model replays the joints over the time between the
+# two samples an update uses (a board report lost in between makes it two periods), at most
+# this many update periods (a longer gap is a stale source: the hand is held).
+MAX_REPLAY_PERIODS = 3
 
 
 @dc.dataclass(frozen=True)
@@ -92,6 +96,10 @@ class PFState:
     # last such update (NaN before one).
     stay_share: float = 0.0
     stay_weight: float = float("nan")
+    # The `sample_time` of the readings the last update used (NaN: none, or not connected),
+    # and the updates skipped because their readings were those again.
+    sample_time: float = float("nan")
+    repeated_samples: int = 0
 
 
 class ParticleFilterEstimator(LeafSystem):
@@ -99,7 +107,10 @@ class ParticleFilterEstimator(LeafSystem):
 
     Inputs: `joint_position_measured` (6, rad), `tof_range_measured` (8, mm),
     `predicted_object_displacement` (2, m per control period; optional), `object_pose_true`
-    (3: x, y, theta; read only in fiducial mode).
+    (3: x, y, theta; read only in fiducial mode), `sample_time` (1, s; optional: when the
+    readings on the other inputs were taken, e.g. the board report's time on the hand, whose
+    statuses are not in step with the filter; an update whose sample time is within a quarter
+    period of the last update's is skipped and counted, so one sample is weighed once).
     Outputs: `object_pose_estimated` (3), `object_pose_covariance` (9, row-major 3x3),
     `particles` (abstract (N, D) array), `rejected_readings` (1), `effective_sample_size` (1,
     at the last update, before resampling), `beams_on_object` (1: beams whose expected reading
@@ -148,6 +159,7 @@ class ParticleFilterEstimator(LeafSystem):
         self._z_port = self.DeclareVectorInputPort("tof_range_measured", NUM_BEAMS)
         self._disp_port = self.DeclareVectorInputPort("predicted_object_displacement", 2)
         self._true_port = self.DeclareVectorInputPort("object_pose_true", 3)
+        self._sample_time_port = self.DeclareVectorInputPort("sample_time", 1)
         self._state_idx = self.DeclareAbstractState(AbstractValue.Make(self.initial_state(0)))
         ticket = {self.abstract_state_ticket(self._state_idx)}
         self.DeclareVectorOutputPort("object_pose_estimated", 3, self._calc_pose,
@@ -188,7 +200,9 @@ class ParticleFilterEstimator(LeafSystem):
         log_w = np.full(self.N, -np.log(self.N))
         mean, cov = self._moments(particles, np.full(self.N, 1.0 / self.N))
         kw = {} if base is None else dict(step=base.step, rejected=base.rejected,
-                                           resamples=base.resamples, q_prev=base.q_prev)
+                                           resamples=base.resamples, q_prev=base.q_prev,
+                                           sample_time=base.sample_time,
+                                           repeated_samples=base.repeated_samples)
         kw.setdefault("q_prev", np.full(NUM_JOINTS, np.nan))
         kw["stay_share"] = (self._initial_stay_share if base is None else base.stay_share)
         return PFState(particles=particles, log_w=log_w, mean=mean, cov=cov, reinits=reinits,
@@ -267,15 +281,18 @@ class ParticleFilterEstimator(LeafSystem):
         return dc.replace(s, particles=particles, log_w=new_log_w, mean=mean, cov=cov, ess=ess,
                           resamples=resamples, **counters)
 
-    def predict(self, s: PFState, q6, rng, displacement=None):
+    def predict(self, s: PFState, q6, rng, displacement=None, duration: float | None = None):
         """Motion model: returns (particles moved by the displacement + noise, displacement,
-        stayed). With a mixture (`estimator.motion_mixture` not "none") and a non-zero
-        displacement, each particle stays put with probability `s.stay_share` (`stayed`, (N,)
-        bool; None otherwise); the noise applies to all."""
+        stayed). `duration` (s, default the update period) is the time the joints took from
+        `s.q_prev` to `q6`, over which the motion model replays them. With a mixture
+        (`estimator.motion_mixture` not "none") and a non-zero displacement, each particle stays
+        put with probability `s.stay_share` (`stayed`, (N,) bool; None otherwise); the noise
+        applies to all."""
         q6 = np.asarray(q6, float)
         if displacement is None:
             if self._motion is not None and np.all(np.isfinite(s.q_prev)):
-                displacement = self._motion.displacement(s.q_prev, q6, s.mean, self.period)
+                displacement = self._motion.displacement(
+                    s.q_prev, q6, s.mean, self.period if duration is None else duration)
             else:
                 displacement = np.zeros(3)
         disp = np.zeros(3)
@@ -291,10 +308,11 @@ class ParticleFilterEstimator(LeafSystem):
             particles[:, 2] = (particles[:, 2] + np.pi) % (2 * np.pi) - np.pi
         return particles, disp, stayed
 
-    def step(self, s: PFState, q6, z_raw, displacement=None) -> PFState:
-        """One full filter update (motion + sensor + resampling)."""
+    def step(self, s: PFState, q6, z_raw, displacement=None,
+             duration: float | None = None) -> PFState:
+        """One full filter update (motion + sensor + resampling); `duration` as `predict`'s."""
         rng = np.random.default_rng([self._cfg.seed, s.step + 1])
-        particles, disp, stayed = self.predict(s, q6, rng, displacement)
+        particles, disp, stayed = self.predict(s, q6, rng, displacement, duration)
         out = self.sensor_update(s, q6, z_raw, rng, particles=particles, stayed=stayed)
         return dc.replace(out, step=s.step + 1, last_displacement=disp)
 
@@ -324,6 +342,16 @@ class ParticleFilterEstimator(LeafSystem):
 
     def _on_update(self, context, state):
         s = self.get_state(context)
+        sample_time, duration = float("nan"), None
+        if self._sample_time_port.HasValue(context):
+            sample_time = float(self._sample_time_port.Eval(context)[0])
+            elapsed = sample_time - s.sample_time  # NaN before the first, with -inf: no report
+            if abs(elapsed) < 0.25 * self.period:
+                self._set(state, dc.replace(s, repeated_samples=s.repeated_samples + 1))
+                return EventStatus.Succeeded()
+            if np.isfinite(elapsed):  # the joints moved over this time (a report may be lost)
+                duration = float(np.clip(elapsed, self.period, MAX_REPLAY_PERIODS * self.period))
+        s = dc.replace(s, sample_time=sample_time)
         if self.mode == "fiducial":
             self._set(state, self.fiducial_step(s, self._true_port.Eval(context)))
             return EventStatus.Succeeded()
@@ -333,7 +361,7 @@ class ParticleFilterEstimator(LeafSystem):
         if self._disp_port.HasValue(context):
             d2 = np.asarray(self._disp_port.Eval(context), float)
             disp = np.array([d2[0], d2[1], 0.0]) * (self.period / self._control_period)
-        self._set(state, self.step(s, q6, z, disp))
+        self._set(state, self.step(s, q6, z, disp, duration))
         return EventStatus.Succeeded()
 
     def _calc_pose(self, context, output: BasicVector):

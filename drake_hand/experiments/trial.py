@@ -286,7 +286,8 @@ def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 
     before each advance, e.g. a test's driver.step()). Every `report_period` s a line with the
     estimate (and STATUS STALE when the interface holds the hand) goes to `echo`. Returns the
     parts, the final time, the estimates [(t, x, y, theta)] and the controller's diagnostics
-    [(t, phase, last decision ms, late periods)] at each report. The controller decides on its
+    [(t, phase, last decision ms, late periods)] at each report, and the estimator's updates
+    and the updates it skipped because they carried the board report it had used. The controller decides on its
     own schedule ("realtime" decisions), so the Diagram keeps the wall clock. The run ends
     after `duration` s, or earlier once `until()` (checked every report) is true. `seed`
     derives the estimator's and the controller's random streams as `run_trial`'s does.
@@ -320,8 +321,10 @@ def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 
                     break
     except KeyboardInterrupt:
         echo(f"interrupted at t = {t:.1f} s (the driver holds the hand once commands stop)")
+    pf = parts.estimator.get_state(parts.estimator.GetMyContextFromRoot(root))
     return {"parts": parts, "sim": sim, "time": t, "estimates": estimates,
-            "controller": controller}
+            "controller": controller, "estimator_updates": int(pf.step),
+            "estimator_repeated_samples": int(pf.repeated_samples)}
 
 
 PROGRESS_LINGER_S = 1.0  # s of wall clock a `stop_after_progress` run goes on after the progress

@@ -78,11 +78,16 @@ def add_trial_systems(builder: DiagramBuilder, scenario: Scenario, station, mesh
 def add_estimator(builder: DiagramBuilder, scenario: Scenario, source, meshcat=None,
                   prefix: str = "hand."):
     """Adds the "estimator" fed by `source`'s `{prefix}joint_position_measured` and
-    `{prefix}tof_range_measured` (a station, or a log playback with prefix ""), and in
-    fiducial mode its `sim.object_pose`; with `meshcat`, the estimate and particles are drawn."""
+    `{prefix}tof_range_measured` (a station, or a log playback with prefix ""), on the hardware
+    station its `hw.board_report_time` (so a board report that two statuses carry is weighed
+    once), and in fiducial mode its `sim.object_pose`; with `meshcat`, the estimate and
+    particles are drawn."""
     estimator = builder.AddNamedSystem("estimator", make_estimator(scenario))
     for name in ("joint_position_measured", "tof_range_measured"):
         builder.Connect(source.GetOutputPort(prefix + name), estimator.GetInputPort(name))
+    if source.HasOutputPort("hw.board_report_time"):  # the hand: one update per board report
+        builder.Connect(source.GetOutputPort("hw.board_report_time"),
+                        estimator.GetInputPort("sample_time"))
     if scenario.estimator.sensing == "fiducial":
         builder.Connect(source.GetOutputPort("sim.object_pose"),
                         estimator.GetInputPort("object_pose_true"))
