@@ -165,3 +165,18 @@ def test_replayed_log_matches_live_estimate(scenario, tmp_path):
     r = replay_log(scenario, path)
     assert r["estimates"].shape == (n, 3)
     np.testing.assert_allclose(r["estimates"][-1][:2], live[:2], atol=0.005)
+    # The same log with every second status carrying the board report of the one before (its
+    # readings, its report time: board_age grown by the time between them), as when the board
+    # reports at half the status rate: the replayed filter weighs each report once.
+    msgs = [hand_status_t.decode(d) for d in logged]
+    for prev, m in zip(msgs[0::2], msgs[1::2]):
+        m.joint_position, m.tof_range_mm = prev.joint_position, prev.tof_range_mm
+        m.board_age = prev.board_age + (m.utime - prev.utime) * 1e-6
+    halved = tmp_path / "halved.lcmlog"
+    write_status_log(halved, [(m.utime, m.encode()) for m in msgs])
+    once = r["estimator"].get_state(r["context"])
+    r2 = replay_log(scenario, halved)
+    st = r2["estimator"].get_state(r2["context"])
+    assert st.step + st.repeated_samples == once.step + once.repeated_samples
+    assert st.repeated_samples >= once.repeated_samples + len(msgs) // 3, (
+        st.repeated_samples, once.repeated_samples, len(msgs))

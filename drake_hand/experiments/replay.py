@@ -18,6 +18,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_hand.experiments.wiring import add_estimator
 from drake_hand.hardware.lcmtypes.drake_hand_lcm import hand_status_t
+from drake_hand.station.hardware_interface import board_report_time
 from drake_hand.station.visualization import add_measured_hand_visualization
 
 
@@ -109,7 +110,9 @@ def read_status_log(path, channel: str = "HAND_STATUS") -> StatusLog:
 class StatusPlayback(LeafSystem):
     """Source: the newest logged status at the context time (zero-order hold; before the first
     message, the first). Outputs ``joint_position_measured`` (6), ``tof_range_measured`` (8),
-    ``motor_position_measured`` (2), ``tof_status`` (8)."""
+    ``motor_position_measured`` (2), ``tof_status`` (8), and ``hw.board_report_time`` (1, s:
+    when the driver received the board report the status carries, as the hardware station's
+    port of that name), so the estimator weighs each board report once, as on the hand."""
 
     def __init__(self, log: StatusLog):
         super().__init__()
@@ -117,6 +120,8 @@ class StatusPlayback(LeafSystem):
         self._data = {name: log.array(field) for name, field in (
             ("joint_position_measured", "joint_position"), ("tof_range_measured", "tof_range_mm"),
             ("motor_position_measured", "motor_position"), ("tof_status", "tof_status"))}
+        self._data["hw.board_report_time"] = np.array(
+            [[board_report_time(m)] for m in log.messages])
         for name, arr in self._data.items():
             self.DeclareVectorOutputPort(name, arr.shape[1],
                                          lambda c, o, a=arr: o.SetFromVector(a[self._k(c)]),

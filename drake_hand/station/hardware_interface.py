@@ -106,6 +106,14 @@ class LcmPump(LeafSystem):
 
 
 # ----------------------------------------------------------------------------- decoder
+def board_report_time(msg: hand_status_t) -> float:
+    """When the driver received the board report that `msg` carries (driver wall clock, s since
+    the Unix epoch: the status's utime less its board age; -inf if no report ever arrived). Two
+    statuses that carry the same report give it to within the jitter between the driver's clock
+    reads (microseconds); successive reports are a ToF period apart."""
+    return msg.utime * 1e-6 - msg.board_age if msg.board_age >= 0.0 else -math.inf
+
+
 @dc.dataclass(frozen=True)
 class StatusSnapshot:
     """The last hand_status_t, decoded; never mutated (kept in abstract state)."""
@@ -113,10 +121,7 @@ class StatusSnapshot:
     received: bool = False
     arrival_time: float = -math.inf  # Diagram time, s
     utime: int = 0
-    # When the driver received the board report this status carries (driver wall clock, s
-    # since the Unix epoch: utime less board_age; -inf if none): in two statuses that carry
-    # the same report it differs only by the jitter between the driver's clock reads.
-    board_report_time: float = -math.inf
+    board_report_time: float = -math.inf  # `board_report_time(message)`
     raw: bytes = b""
     joint_position: np.ndarray = dc.field(default_factory=lambda: np.zeros(6))
     tof_range_mm: np.ndarray = dc.field(default_factory=lambda: np.full(8, 255.0))
@@ -139,8 +144,7 @@ class StatusSnapshot:
             f[f"command_clamped_{side}"] = float(msg.command_clamped[i])
         return StatusSnapshot(
             received=True, arrival_time=t, utime=int(msg.utime), raw=raw,
-            board_report_time=(msg.utime * 1e-6 - msg.board_age if msg.board_age >= 0.0
-                               else -math.inf),
+            board_report_time=board_report_time(msg),
             joint_position=np.asarray(msg.joint_position, float),
             tof_range_mm=np.asarray(msg.tof_range_mm, float),
             tof_status=np.asarray(msg.tof_status, float),
