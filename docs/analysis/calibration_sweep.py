@@ -62,22 +62,20 @@ def main() -> None:
         if args.kinematic_only:
             truth = cs.sensor_truth(sensing)
             tilts = np.hypot(*np.reshape(sensing.tof.mount_error_deg or [0.0] * 16, (8, 2)).T)
-            print(f"seed {seed}: drawn cone {truth['cone_half_angle_deg']:.2f} deg, offsets "
-                  f"{np.round(truth['tof_offset_mm'], 2)} mm, tilts {np.round(tilts, 2)} deg",
-                  flush=True)
+            about = f", tilts {np.round(tilts, 2)} deg"
         else:
             run = cs.calibrate_simulated(realistic, seed=seed, steps=7)
             truth = run.truth
             rows.insert(0, ("through the station (drake-hand calibrate)", run.calibration))
+            about = (f"; {len(run.record.readings_mm)} samples in {run.plan.duration:.0f} s of "
+                     "sweep")
         if seed < args.emulated:
             with tempfile.TemporaryDirectory() as d:
                 em = cs.calibrate_emulated(realistic, Path(d), seed=seed, steps=7,
                                            echo=lambda *_: None)
             rows.append(("through the emulated hardware", em.calibration))
-        if not args.kinematic_only:
-            print(f"seed {seed}: drawn cone {truth['cone_half_angle_deg']:.2f} deg, offsets "
-                  f"{np.round(truth['tof_offset_mm'], 2)} mm; {len(run.record.readings_mm)} "
-                  f"samples in {run.plan.duration:.0f} s of sweep", flush=True)
+        print(f"seed {seed}: drawn cone {truth['cone_half_angle_deg']:.2f} deg, offsets "
+              f"{np.round(truth['tof_offset_mm'], 2)} mm{about}", flush=True)
         for name, cal in rows:
             e, c = errors(cal, truth)
             arms[name].append((e, c))

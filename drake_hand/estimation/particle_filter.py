@@ -75,6 +75,14 @@ NUM_JOINTS = 6
 MAX_REPLAY_PERIODS = 3
 
 
+def same_sample(t0, t1, period: float):
+    """Whether sample times t0 and t1 (s; scalars or arrays) are one sample read twice: two
+    reads of the same board report differ by the jitter between the driver's clock reads
+    (microseconds), successive samples by a `period`. False where either is NaN or infinite
+    (no sample yet)."""
+    return np.abs(np.asarray(t1, float) - np.asarray(t0, float)) < 0.25 * period
+
+
 @dc.dataclass(frozen=True)
 class PFState:
     """The estimator's abstract state (never mutated in place: every update makes a new one)."""
@@ -342,16 +350,16 @@ class ParticleFilterEstimator(LeafSystem):
 
     def _on_update(self, context, state):
         s = self.get_state(context)
-        sample_time, duration = float("nan"), None
+        duration = None
         if self._sample_time_port.HasValue(context):
             sample_time = float(self._sample_time_port.Eval(context)[0])
-            elapsed = sample_time - s.sample_time  # NaN before the first, with -inf: no report
-            if abs(elapsed) < 0.25 * self.period:
+            if same_sample(s.sample_time, sample_time, self.period):
                 self._set(state, dc.replace(s, repeated_samples=s.repeated_samples + 1))
                 return EventStatus.Succeeded()
+            elapsed = sample_time - s.sample_time  # NaN before the first, with -inf: no report
             if np.isfinite(elapsed):  # the joints moved over this time (a report may be lost)
                 duration = float(np.clip(elapsed, self.period, MAX_REPLAY_PERIODS * self.period))
-        s = dc.replace(s, sample_time=sample_time)
+            s = dc.replace(s, sample_time=sample_time)
         if self.mode == "fiducial":
             self._set(state, self.fiducial_step(s, self._true_port.Eval(context)))
             return EventStatus.Succeeded()

@@ -26,6 +26,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from drake_hand.estimation.calibration import (ToFCalibration, calibration_joint_angles,
                                                fit_tof_calibration)
+from drake_hand.estimation.particle_filter import same_sample
 from drake_hand.experiments.seeds import CALIBRATION_TOF_OFFSET
 from drake_hand.hand.grasp import brake_sequence_to
 from drake_hand.scenario import Scenario
@@ -142,10 +143,8 @@ def run_calibration_sweep(scenario: Scenario, plan: SweepPlan, hardware: bool = 
     report = np.full(len(t), np.nan)
     if hardware:
         stale = logs[2].data()[0] > 0.5
-        # The same report's time, read from two statuses, differs by the jitter between the
-        # driver's clock reads (microseconds); successive reports are a ToF period apart.
         report = logs[3].data()[0]
-        repeated[1:] = np.abs(np.diff(report)) < 0.25 * period
+        repeated[1:] = same_sample(report[:-1], report[1:], period)
     keep = used & ~stale & ~repeated
     return SweepRecord(logs[0].data().T[keep], logs[1].data().T[keep],
                        np.argmax(inside, axis=1)[keep], int(np.sum(used & stale)),

@@ -287,8 +287,9 @@ def run_hardware_trial(scenario: Scenario, lcm, meshcat=None, duration: float = 
     estimate (and STATUS STALE when the interface holds the hand) goes to `echo`. Returns the
     parts, the final time, the estimates [(t, x, y, theta)] and the controller's diagnostics
     [(t, phase, last decision ms, late periods)] at each report, and the estimator's updates
-    and the updates it skipped because they carried the board report it had used. The controller decides on its
-    own schedule ("realtime" decisions), so the Diagram keeps the wall clock. The run ends
+    and the updates it skipped because they carried the board report it had used. The
+    controller decides on its own schedule ("realtime" decisions), so the Diagram keeps the
+    wall clock. The run ends
     after `duration` s, or earlier once `until()` (checked every report) is true. `seed`
     derives the estimator's and the controller's random streams as `run_trial`'s does.
     """
