@@ -105,8 +105,16 @@ class EncoderConfig:
 
     bits: int = 12
     rate_hz: float = 30.0
+    # The simulated joint encoders' zero errors (deg, 6 values in the joints' order left_j0..2,
+    # right_j0..2): each reads its joint's true angle plus its value, before quantization.
+    # [] = none. On the hand this is a zero offset (hardware config `encoder_zero_offsets`)
+    # set a little off; only the simulated station and the emulated board apply it.
+    offset_deg: list[float] = dc.field(default_factory=list)
 
 
+# The largest zero error a scenario may give a joint encoder (deg; encoders.offset_deg,
+# world.encoder_offset_deg): beyond it the hand is not zeroed at all.
+MAX_ENCODER_OFFSET_DEG = 10.0
 # The largest mounting error a scenario may give a ToF sensor (deg; tof.mount_error_deg,
 # world.tof_mount_error_deg): beyond it a beam no longer points where its module's design says.
 MAX_MOUNT_ERROR_DEG = 20.0
@@ -343,6 +351,9 @@ class WorldConfig:
     # the beam drawn per sensor (uniform in azimuth): a value is every sensor's tilt, a range
     # draws each sensor's tilt from it (lands in tof.mount_error_deg).
     tof_mount_error_deg: WorldValue = None
+    # Each joint encoder's zero error (deg): a value is every joint's, a range is drawn per
+    # joint (lands in encoders.offset_deg).
+    encoder_offset_deg: WorldValue = None
 
 
 @dc.dataclass
@@ -722,6 +733,12 @@ def validate(s: Scenario) -> None:
     if not 1 <= s.encoders.bits <= 16:
         raise ScenarioError(f"encoders.bits = {s.encoders.bits!r}: must be in 1..16")
     _positive("encoders.rate_hz", s.encoders.rate_hz)
+    if s.encoders.offset_deg:
+        _length("encoders.offset_deg", s.encoders.offset_deg, 6)
+        if not all(math.isfinite(v) and abs(v) <= MAX_ENCODER_OFFSET_DEG
+                   for v in s.encoders.offset_deg):
+            raise ScenarioError(f"encoders.offset_deg values must be finite and within "
+                                f"+-{MAX_ENCODER_OFFSET_DEG:g} deg, got {s.encoders.offset_deg}")
     t = s.tof
     _positive("tof.rate_hz", t.rate_hz)
     if t.noise_std_mm < 0:
@@ -844,6 +861,7 @@ _WORLD_BOUNDS = {
     "servo_current_limit": (0.0, math.inf, False),
     "tof_offset_mm": (-math.inf, math.inf, True),
     "tof_mount_error_deg": (0.0, MAX_MOUNT_ERROR_DEG, True),
+    "encoder_offset_deg": (-MAX_ENCODER_OFFSET_DEG, MAX_ENCODER_OFFSET_DEG, True),
 }
 
 

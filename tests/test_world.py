@@ -244,3 +244,60 @@ def test_emulate_simulates_the_world_that_the_seed_draws():
     line = next(t for t in out.splitlines() if t.startswith("world of trial seed 2:"))
     assert f"table_friction {round(drawn['table_friction'], 3)}" in line
     assert f"tof_cone_half_angle_deg {round(drawn['tof_cone_half_angle_deg'], 3)}" in line
+
+
+def test_encoder_offsets_per_joint_and_bad_input():
+    """world.encoder_offset_deg draws one zero error per joint from its own stream (the other
+    fields' draws unchanged); encoders.offset_deg takes six bounded values."""
+    base = load_scenario("diagrams/realistic.yaml")
+    s = load_scenario("diagrams/realistic_encoders.yaml")
+    w = sample_world(s.world, 10003)
+    offsets = w.pop("encoder_offset_deg")
+    assert w == sample_world(base.world, 10003)  # the same world, plus the zero errors
+    assert len(offsets) == 6 and len(set(offsets)) == 6
+    assert all(-1.0 <= v <= 1.0 for v in offsets)
+    assert station_scenario(s, sample_world(s.world, 10003)).encoders.offset_deg == offsets
+    assert not s.encoders.offset_deg  # the models' scenario: encoders read true
+    assert sample_world(load_scenario(data="world: {encoder_offset_deg: 0.5}").world, 1)[
+        "encoder_offset_deg"] == [0.5] * 6
+    for text, field in (("encoders: {offset_deg: [1.0, 2.0]}", r"encoders\.offset_deg"),
+                        ("encoders: {offset_deg: [0, 0, 0, 0, 0, 12.0]}", r"encoders\.offset_deg"),
+                        ("world: {encoder_offset_deg: [-11.0, 1.0]}", r"world\.encoder_offset_deg")):
+        with pytest.raises(ScenarioError, match=field):
+            load_scenario(data=text)
+
+
+def test_encoder_offsets_reach_the_measured_joints(scenario, harness_factory):
+    """The station's joint encoders read each true angle plus its zero error (then quantized to
+    the 12-bit count), the motors' encoders none; so does the emulated board's report."""
+    from drake_hand.emulation.board_emulator import angles_to_counts
+    from drake_hand.emulation.sim_physics import SimulatedHandPhysics
+    from drake_hand.sensing.encoders import quantize_angle
+
+    offsets = [1.0, -0.5, 0.3, -1.0, 0.8, 0.0]
+    scenario.encoders.offset_deg = offsets
+    cpr = 2 ** scenario.encoders.bits
+    h = harness_factory(scenario)
+    np.testing.assert_allclose(h.out("hand.joint_position_measured"),
+                               quantize_angle(h.q() + np.deg2rad(offsets), cpr), atol=1e-12)
+    assert np.max(np.abs(h.out("hand.joint_position_measured"))) > np.deg2rad(0.9)
+    h.command(motor=[0.6, 0.6], brakes=np.zeros(6))
+    h.advance(1.5)  # nearly settled: the last 30 Hz sample is within a count or two
+    error_deg = np.rad2deg(h.out("hand.joint_position_measured") - h.q())
+    assert np.max(h.q()) > 0.2
+    np.testing.assert_allclose(error_deg, offsets, atol=0.2)
+    from drake_hand.hand.plant import MOTOR_NAMES
+
+    pc = h.sim.plant_context()
+    motors = [h.sim.plant.GetJointByName(n).get_angle(pc) for n in MOTOR_NAMES]
+    np.testing.assert_allclose(h.out("hand.motor_position_measured"), motors,
+                               atol=2 * np.pi / scenario.servo.counts_per_revolution)
+    physics = SimulatedHandPhysics(scenario)
+    q = physics.joint_angles()
+    counts = physics.board_physics(0.0, np.zeros(6)).encoder_counts
+    cfg = physics.cfg
+    assert tuple(counts) == tuple(angles_to_counts(q + np.deg2rad(offsets),
+                                                   cfg.encoder_zero_offsets,
+                                                   cfg.encoder_directions))
+    assert tuple(counts) != tuple(angles_to_counts(q, cfg.encoder_zero_offsets,
+                                                   cfg.encoder_directions))

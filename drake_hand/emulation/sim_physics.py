@@ -13,7 +13,8 @@
   positions / velocities and the PD current, in servo units.
 - board physics (board emulator thread, 30 Hz): the emulated board's brake states become the
   station's ``hand.brake_command``; returns encoder counts from the true simulated joint angles
-  (``angles_to_counts`` with the config's zero offsets / directions, i.e. the inverse of the
+  plus the scenario's ``encoders.offset_deg`` (``angles_to_counts`` with the config's zero
+  offsets / directions, i.e. the inverse of the
   driver's conversion), and the ToF ranges / status of ``hand.tof_range_measured`` /
   ``hand.tof_status`` (clipped to 0..255 mm).
 
@@ -32,6 +33,7 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_hand.emulation.board_emulator import BoardSample, angles_to_counts
 from drake_hand.emulation.servo_emulator import ServoPhysicsOutput
 from drake_hand.hand.plant import JOINT_NAMES, MOTOR_NAMES
+from drake_hand.sensing.encoders import joint_encoder_offsets
 from drake_hand.hardware.config import HardwareConfig
 from drake_hand.station.brakes import StationSimulator
 from drake_hand.scheduling import lower_thread_priority
@@ -58,6 +60,8 @@ class SimulatedHandPhysics:
         self.sim = StationSimulator(self.diagram, scenario)
         self.sim.initialize()
         self.plant = self.sim.plant
+        # The scenario's encoder zero errors, as the simulated station's encoders read them.
+        self._encoder_offset = joint_encoder_offsets(scenario.encoders)
         self._object_port = self.station.GetOutputPort("sim.object_pose")
         self._joints = [self.plant.GetJointByName(n) for n in JOINT_NAMES]
         self._motors = [self.plant.GetJointByName(n) for n in MOTOR_NAMES]
@@ -215,7 +219,8 @@ class SimulatedHandPhysics:
             self._brakes = np.asarray(brakes, float)
             q, tof, status = self._q.copy(), self._tof.copy(), self._tof_status.copy()
         return BoardSample(
-            encoder_counts=angles_to_counts(q, self.cfg.encoder_zero_offsets,
+            encoder_counts=angles_to_counts(q + self._encoder_offset,
+                                            self.cfg.encoder_zero_offsets,
                                             self.cfg.encoder_directions),
             tof_range_mm=tuple(int(round(r)) for r in tof),
             tof_status=tuple(int(s) & 0xFF for s in status))

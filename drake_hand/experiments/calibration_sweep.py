@@ -156,16 +156,19 @@ def simulated_calibration(model: Scenario, sensing: Scenario, seed: int) -> ToFC
     (the station's scenario) from the sweep's configurations (`calibration_joint_angles`, 13
     x 13) set directly, with no physics, each read `KINEMATIC_REPEATS` times by the sensors'
     ray caster and noise model (noise from `seed`) with no object in reach; fitted with the
-    filter's model `model`. The quick stand-in, before each trial, for the sweep through the
-    station (`calibrate_simulated`)."""
+    filter's model `model` at the joints as the station's encoders read them (with `sensing`'s
+    `encoders.offset_deg`, unquantized). The quick stand-in, before each trial, for the sweep
+    through the station (`calibrate_simulated`)."""
     from drake_hand.experiments.bench import GraspData
+    from drake_hand.sensing.encoders import joint_encoder_offsets
 
     qs = calibration_joint_angles(model)
     data = GraspData(sensing)
     rng = np.random.default_rng([int(seed), 0xCA11B])
     pose = np.array([*OUT_OF_REACH_XY, 0.0])
     z = np.array([data.readings(q, pose, rng) for q in qs for _ in range(KINEMATIC_REPEATS)])
-    return fit_tof_calibration(model, np.repeat(qs, KINEMATIC_REPEATS, axis=0), z)
+    measured = qs + joint_encoder_offsets(sensing.encoders)
+    return fit_tof_calibration(model, np.repeat(measured, KINEMATIC_REPEATS, axis=0), z)
 
 
 @dc.dataclass

@@ -18,19 +18,30 @@ def angle_to_counts(q: np.ndarray, counts_per_revolution: int) -> np.ndarray:
     return np.mod(counts, counts_per_revolution)
 
 
+def joint_encoder_offsets(encoders) -> np.ndarray:
+    """The joint encoders' zero errors (6,) [rad] of an `EncoderConfig` (`offset_deg`; zeros
+    when none): what each encoder reads beyond its joint's true angle."""
+    if not encoders.offset_deg:
+        return np.zeros(6)
+    return np.deg2rad(np.asarray(encoders.offset_deg, float))
+
+
 class QuantizedPositionSampler(LeafSystem):
     """Samples selected entries of a plant state vector at `rate_hz` and quantizes them.
 
     Input `state` (the plant's [q; v]); output `position_measured` (len(indices), rad), held
     between samples (a zero-order hold in discrete state, as the real 30 Hz sensors are).
+    `offset` (len(indices), rad; default zeros) is added to each sampled angle before it is
+    quantized: an encoder whose zero is off by that much.
     """
 
     def __init__(self, num_states: int, indices, counts_per_revolution: int, rate_hz: float,
-                 initial=None):
+                 initial=None, offset=None):
         super().__init__()
         self._indices = np.asarray(indices, dtype=int)
         self._cpr = int(counts_per_revolution)
         n = len(self._indices)
+        self._offset = np.zeros(n) if offset is None else np.asarray(offset, float)
         self.DeclareVectorInputPort("state", num_states)
         init = np.zeros(n) if initial is None else np.asarray(initial, float)
         state = self.DeclareDiscreteState(BasicVector(quantize_angle(init, self._cpr)))
@@ -40,5 +51,6 @@ class QuantizedPositionSampler(LeafSystem):
 
     def _sample(self, context, discrete_state):
         x = self.get_input_port(0).Eval(context)
-        discrete_state.get_mutable_vector(0).SetFromVector(quantize_angle(x[self._indices], self._cpr))
+        discrete_state.get_mutable_vector(0).SetFromVector(
+            quantize_angle(x[self._indices] + self._offset, self._cpr))
         return EventStatus.Succeeded()

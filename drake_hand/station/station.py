@@ -23,7 +23,7 @@ from drake_hand.hand.plant import add_hand_plant
 from drake_hand.hardware.config import ServoConfig
 from drake_hand.scenario import Scenario
 from drake_hand.sensing.beams import BeamGeometry
-from drake_hand.sensing.encoders import QuantizedPositionSampler
+from drake_hand.sensing.encoders import QuantizedPositionSampler, joint_encoder_offsets
 from drake_hand.sensing.tof_system import ToFSensorSystem
 from drake_hand.station.hardware_interface import MakeHardwareInterface
 
@@ -127,7 +127,8 @@ def MakeHandStation(scenario: Scenario, meshcat=None, hardware: bool = False, lc
 
     enc = scenario.encoders
     joints = builder.AddNamedSystem("joint_encoders", QuantizedPositionSampler(
-        num_states, handles.joint_q_index, 2 ** enc.bits, enc.rate_hz))
+        num_states, handles.joint_q_index, 2 ** enc.bits, enc.rate_hz,
+        offset=joint_encoder_offsets(enc)))
     builder.Connect(plant.get_state_output_port(), joints.get_input_port(0))
     builder.ExportOutput(joints.get_output_port(0), "hand.joint_position_measured")
 

@@ -17,7 +17,10 @@ from drake_hand.scenario import Box, Capsule, Cylinder, Scenario, Sphere, WorldC
 
 WORLD_STREAM = 0x574F524C  # "WORL"; the same constant as experiments/seeds.py records
 NUM_SENSORS = 8
-PER_SENSOR = {"tof_offset_mm": 1, "tof_mount_error_deg": 2}  # fields drawn per sensor -> sub-stream
+NUM_JOINTS = 6
+# Fields drawn per sensor or per joint -> (their own sub-stream, how many values).
+PER_ELEMENT = {"tof_offset_mm": (1, NUM_SENSORS), "tof_mount_error_deg": (2, NUM_SENSORS),
+               "encoder_offset_deg": (4, NUM_JOINTS)}
 MOUNT_AXIS_STREAM = 3  # the sub-stream of the mounting errors' axes (azimuth across the beam)
 
 
@@ -33,11 +36,11 @@ def sample_world(world: WorldConfig, seed: int | None) -> dict:
         v = getattr(world, f.name)
         if v is None:
             continue
-        if f.name in PER_SENSOR:  # one draw per sensor, from the field's own stream
+        if f.name in PER_ELEMENT:  # one draw per sensor or joint, from the field's own stream
             lo, hi = (v, v) if not isinstance(v, list) else v
-            u8 = np.random.default_rng([seed, WORLD_STREAM, PER_SENSOR[f.name]]).uniform(
-                size=NUM_SENSORS)
-            out[f.name] = [float(lo + x * (hi - lo)) for x in u8]
+            stream, count = PER_ELEMENT[f.name]
+            draws = np.random.default_rng([seed, WORLD_STREAM, stream]).uniform(size=count)
+            out[f.name] = [float(lo + x * (hi - lo)) for x in draws]
             if f.name == "tof_mount_error_deg":
                 out[f.name] = _mount_rotations(out[f.name], seed)
         elif isinstance(v, list):
@@ -81,6 +84,7 @@ WORLD_TARGETS = {
     "tof_offset_mm": ("tof", "offset_mm"),
     "tof_mount_error_deg": ("tof", "mount_error_deg"),
     "servo_current_limit": ("servo", "current_limit"),
+    "encoder_offset_deg": ("encoders", "offset_deg"),
 }
 assert set(WORLD_TARGETS) | {"object_scale"} == {f.name for f in dc.fields(WorldConfig)}
 
