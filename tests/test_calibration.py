@@ -5,7 +5,8 @@ recovered; glitches do not pull the offsets; a nominal sensor gives no correctio
 import numpy as np
 import pytest
 
-from drake_hand.estimation.calibration import calibration_joint_angles, fit_tof_calibration
+from drake_hand.estimation.calibration import (LACK_OF_FIT_F, calibration_joint_angles,
+                                               fit_tof_calibration, lack_of_fit)
 from drake_hand.experiments.bench import GraspData
 from drake_hand.experiments.calibration_sweep import OUT_OF_REACH_XY
 from drake_hand.scenario import load_scenario
@@ -14,7 +15,9 @@ OFFSETS = [2.5, -1.0, 3.0, -2.0, 1.5, -3.0, 0.5, 2.0]  # mm
 CONES = (0.0, 2.0, 4.0, 6.0, 8.0)  # a coarse grid, then the fine one about its best
 
 
-def _sweep(cone_deg, offsets, glitch=0.0, noise=0.5, steps=7, repeats=2):
+def _sweep(cone_deg, offsets, glitch=0.0, noise=0.5, steps=7, repeats=2, joint_error_deg=None):
+    """(model, joint angles as read, readings) of a kinematic sweep; `joint_error_deg` (6,):
+    the encoders read each joint off by this much."""
     model = load_scenario()
     world = load_scenario()
     world.tof.cone_half_angle_deg, world.tof.offset_mm = cone_deg, list(offsets)
@@ -23,7 +26,8 @@ def _sweep(cone_deg, offsets, glitch=0.0, noise=0.5, steps=7, repeats=2):
     data, rng = GraspData(world), np.random.default_rng(3)
     z = np.array([data.readings(q, np.array([*OUT_OF_REACH_XY, 0.0]), rng) for q in qs
                   for _ in range(repeats)])
-    return model, np.repeat(qs, repeats, axis=0), z
+    read = qs + (np.deg2rad(joint_error_deg) if joint_error_deg is not None else 0.0)
+    return model, np.repeat(read, repeats, axis=0), z
 
 
 def test_recovers_offsets_and_cone_despite_glitches():
@@ -57,3 +61,31 @@ def test_a_dead_sensor_is_flagged_not_calibrated():
     assert cal.used[3] == 0 and cal.offset_mm[3] == 0.0
     assert cal.thin_sensors() == [3]
     assert np.allclose(np.delete(cal.offset_mm, 3), np.delete(OFFSETS, 3), atol=0.5)
+
+
+def test_lack_of_fit_closed_form():
+    """Two configurations read twice: means 2 and 6 about 4, spread 1 within each: F = (2 * 4
+    + 2 * 4) / 1 over 4 / 2 = 8 on (1, 2) degrees of freedom."""
+    f, p = lack_of_fit([1.0, 3.0, 5.0, 7.0], [0, 0, 1, 1], quantum=0.0)
+    assert f == pytest.approx(8.0) and p == pytest.approx(1.0 - np.sqrt(0.8))  # t_2 = sqrt(8)
+    assert lack_of_fit([1.0, 3.0, 5.0, 7.0], [0, 0, 1, 1])[0] == pytest.approx(16 / (2 + 2 / 12))
+    assert lack_of_fit([1.0, 2.0, 3.0], [0, 1, 2]) == (None, None)  # no replicates
+    rng = np.random.default_rng(0)
+    groups = np.repeat(np.arange(50), 3)
+    noise = rng.normal(0.0, 2.0, groups.size)
+    assert lack_of_fit(noise, groups)[0] < 2.0  # noise alone: F near 1
+    biased = noise + rng.normal(0.0, 3.0, 50)[groups]  # a bias per configuration
+    f, p = lack_of_fit(biased, groups)
+    assert f > LACK_OF_FIT_F and p < 1e-6
+
+
+def test_encoder_zero_errors_are_named_not_hidden():
+    """Joints read 1-1.5 degrees off: the fitted offsets go wrong (they absorb what the joints
+    do) and the lack-of-fit test names the sensors; read exactly, no sensor is named."""
+    model, q, z = _sweep(5.0, OFFSETS)
+    clean = fit_tof_calibration(model, q, z, cones_deg=CONES)
+    assert clean.misfit_sensors() == []
+    model, q, z = _sweep(5.0, OFFSETS, joint_error_deg=[1.5, -1.0, 1.0, -1.5, 1.0, -1.0])
+    off = fit_tof_calibration(model, q, z, cones_deg=CONES)
+    assert np.max(np.abs(np.asarray(off.offset_mm) - OFFSETS)) > 1.5
+    assert len(off.misfit_sensors()) >= 2, off.lack_of_fit_f

@@ -33,6 +33,7 @@ from scipy import stats
 from drake_hand.estimation.particle_filter import ParticleFilterEstimator
 from drake_hand.experiments.bench import GraspData
 from drake_hand.scenario import Scenario, load_scenario
+from drake_hand.sensing.encoders import joint_encoder_offsets
 from drake_hand.station.world import station_scenario
 
 DEFAULT_DIRS = ("docs/results/pose_error_anatomy/real_tune_joints",)
@@ -89,15 +90,18 @@ def world_sensing(nominal: Scenario, world: dict, drop: tuple = (), only: str | 
 
 
 def filter_error_mm(model: Scenario, sensing: Scenario, q6, xy, start_xy, seed: int) -> float:
-    """The mean planar error (mm) of updates AVERAGE_FROM..STEPS at the held grasp."""
+    """The mean planar error (mm) of updates AVERAGE_FROM..STEPS at the held grasp q6: the
+    sensors read at q6, the filter gets q6 as `sensing`'s encoders read it (its
+    `encoders.offset_deg`)."""
     est = ParticleFilterEstimator(model)
     data = GraspData(sensing)
     pose = np.array([xy[0], xy[1], 0.0])
     rng = np.random.default_rng(seed)
+    measured = np.asarray(q6, float) + joint_encoder_offsets(sensing.encoders)
     s = est.initial_state(around=np.array([start_xy[0], start_xy[1], 0.0]))
     errors = []
     for _ in range(STEPS + 1):
-        s = est.step(s, q6, data.readings(q6, pose, rng))
+        s = est.step(s, measured, data.readings(q6, pose, rng))
         errors.append(np.linalg.norm(s.mean[:2] - pose[:2]) * 1e3)
     return float(np.mean(errors[AVERAGE_FROM:]))
 

@@ -11,11 +11,15 @@ filter's error with the trial's realistic sensing for the nominal filter, the fi
 calibration and the exact one (the drawn values).
 
     python docs/analysis/tof_calibration.py [--mounting diagrams/realistic_mounting.yaml]
+                                            [--encoders diagrams/realistic_encoders.yaml]
 
 Output: docs/results/oracle_calibration/tof_calibration.txt. With `--mounting F` each trial's
 sensors also get the beam tilts that F's `world.tof_mount_error_deg` draws for its seed (the
 other fields are the trial's own draws): docs/results/unmodeled_mounting/tof_calibration.txt.
-The "exact calibration" then gives the drawn offsets and cone, not the tilts.
+The "exact calibration" then gives the drawn offsets and cone, not the tilts. With
+`--encoders F` the joint encoders also read each joint off by the zero errors that F's
+`world.encoder_offset_deg` draws for the seed (the fit and the filter get the joints as read):
+docs/results/encoder_offsets/tof_calibration.txt.
 """
 
 import argparse
@@ -36,8 +40,10 @@ from drake_hand.station.world import sample_world
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--mounting", default=None)
+    ap.add_argument("--encoders", default=None)
     args = ap.parse_args()
     mounting = load_scenario(args.mounting).world if args.mounting else None
+    encoders = load_scenario(args.encoders).world if args.encoders else None
     nominal = load_scenario()
     nominal.world = type(nominal.world)()
     rows, fits = [], []
@@ -48,6 +54,9 @@ def main() -> None:
         if mounting is not None:
             sensing.tof.mount_error_deg = sample_world(mounting, trial["seed"])[
                 "tof_mount_error_deg"]
+        if encoders is not None:
+            sensing.encoders.offset_deg = sample_world(encoders, trial["seed"])[
+                "encoder_offset_deg"]
         # as `estimator.calibration: sweep` calibrates in the trial (the trial's ToF seed)
         cal = simulated_calibration(nominal, sensing, seed_streams(trial["seed"])["tof"])
         err = np.asarray(cal.offset_mm) - np.asarray(world["tof_offset_mm"])

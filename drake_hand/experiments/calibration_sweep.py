@@ -193,6 +193,8 @@ class CalibrationRun:
                "configurations": int(len(self.plan.joint_angles)),
                "sweep_duration_s": self.plan.duration, "wall_s": self.wall_s,
                "sensors_with_few_readings": c.thin_sensors(),
+               "lack_of_fit_f": c.lack_of_fit_f, "lack_of_fit_p": c.lack_of_fit_p,
+               "sensors_the_model_does_not_fit": c.misfit_sensors(),
                "cone_cost": {f"{k:g}": v for k, v in c.cost.items()}, "truth": self.truth}
         if self.truth is not None:
             e = np.asarray(c.offset_mm) - np.asarray(self.truth["tof_offset_mm"])
@@ -285,6 +287,9 @@ def calibration_yaml(cal: ToFCalibration, header: str = "") -> str:
     lines = [f"# {line}" for line in header.splitlines()]
     lines += [f"# sensor {j + 1}: offset from {cal.used[j]} readings only (not calibrated if 0)"
               for j in cal.thin_sensors()]
+    lines += [f"# sensor {j + 1}: its readings vary between configurations more than an offset "
+              f"explains (lack-of-fit F = {cal.lack_of_fit_f[j]:.1f}): check the encoder zeros"
+              for j in cal.misfit_sensors()]
     lines += ["estimator:",
               "  tof_offset_mm: [" + ", ".join(f"{v:.2f}" for v in cal.offset_mm) + "]",
               f"  cone_half_angle_deg: {cal.cone_half_angle_deg:.2f}"]
