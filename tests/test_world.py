@@ -272,6 +272,7 @@ def test_encoder_offsets_reach_the_measured_joints(scenario, harness_factory):
     the 12-bit count), the motors' encoders none; so does the emulated board's report."""
     from drake_hand.emulation.board_emulator import angles_to_counts
     from drake_hand.emulation.sim_physics import SimulatedHandPhysics
+    from drake_hand.hand.plant import MOTOR_NAMES
     from drake_hand.sensing.encoders import quantize_angle
 
     offsets = [1.0, -0.5, 0.3, -1.0, 0.8, 0.0]
@@ -286,8 +287,6 @@ def test_encoder_offsets_reach_the_measured_joints(scenario, harness_factory):
     error_deg = np.rad2deg(h.out("hand.joint_position_measured") - h.q())
     assert np.max(h.q()) > 0.2
     np.testing.assert_allclose(error_deg, offsets, atol=0.2)
-    from drake_hand.hand.plant import MOTOR_NAMES
-
     pc = h.sim.plant_context()
     motors = [h.sim.plant.GetJointByName(n).get_angle(pc) for n in MOTOR_NAMES]
     np.testing.assert_allclose(h.out("hand.motor_position_measured"), motors,

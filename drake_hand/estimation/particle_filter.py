@@ -59,6 +59,7 @@ from drake_hand.estimation.pf_core import (
 from drake_hand.estimation.sensor_model import PENETRATION_TOLERANCE, BeamSensorModel
 from drake_hand.hand.grasp import preset_grasp
 from drake_hand.hand.kinematics import planar_radius
+from drake_hand.hand.plant import JOINT_NAMES
 from drake_hand.scenario import Scenario
 from drake_hand.sensing.tof_system import NUM_BEAMS
 
@@ -68,7 +69,7 @@ __all__ = ["ParticleFilterEstimator", "PFState", "make_estimator", "ESTIMATOR_NA
 log = logging.getLogger(__name__)
 
 ESTIMATOR_NAME = "estimator"
-NUM_JOINTS = 6
+NUM_JOINTS = len(JOINT_NAMES)
 # With `sample_time` connected, the motion model replays the joints over the time between the
 # two samples an update uses (a board report lost in between makes it two periods), at most
 # this many update periods (a longer gap is a stale source: the hand is held).

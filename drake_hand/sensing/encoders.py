@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from drake_hand.hand.plant import JOINT_NAMES
+
 
 def quantize_angle(q: np.ndarray, counts_per_revolution: int) -> np.ndarray:
     """Rounds angles (rad) to the nearest encoder count (2*pi / counts_per_revolution)."""
@@ -19,10 +21,10 @@ def angle_to_counts(q: np.ndarray, counts_per_revolution: int) -> np.ndarray:
 
 
 def joint_encoder_offsets(encoders) -> np.ndarray:
-    """The joint encoders' zero errors (6,) [rad] of an `EncoderConfig` (`offset_deg`; zeros
+    """The joint encoders' zero errors (6,) [rad, JOINT_NAMES order] of an `EncoderConfig` (`offset_deg`; zeros
     when none): what each encoder reads beyond its joint's true angle."""
     if not encoders.offset_deg:
-        return np.zeros(6)
+        return np.zeros(len(JOINT_NAMES))
     return np.deg2rad(np.asarray(encoders.offset_deg, float))
 
 

@@ -13,11 +13,13 @@ import dataclasses as dc
 
 import numpy as np
 
+from drake_hand.hand.plant import JOINT_NAMES
 from drake_hand.scenario import Box, Capsule, Cylinder, Scenario, Sphere, WorldConfig
+from drake_hand.sensing.tof_system import NUM_BEAMS
 
 WORLD_STREAM = 0x574F524C  # "WORL"; the same constant as experiments/seeds.py records
-NUM_SENSORS = 8
-NUM_JOINTS = 6
+NUM_SENSORS = NUM_BEAMS
+NUM_JOINTS = len(JOINT_NAMES)
 # Fields drawn per sensor or per joint -> (their own sub-stream, how many values).
 PER_ELEMENT = {"tof_offset_mm": (1, NUM_SENSORS), "tof_mount_error_deg": (2, NUM_SENSORS),
                "encoder_offset_deg": (4, NUM_JOINTS)}
