@@ -1,0 +1,3 @@
+controller:
+  horizon_step: 0.2
+  rollout_time_step: 0.2
