@@ -118,6 +118,9 @@ MAX_ENCODER_OFFSET_DEG = 10.0
 # The largest mounting error a scenario may give a ToF sensor (deg; tof.mount_error_deg,
 # world.tof_mount_error_deg): beyond it a beam no longer points where its module's design says.
 MAX_MOUNT_ERROR_DEG = 20.0
+# The largest contact gate (mm; estimator.motion_contact_gate_mm): beyond it every particle of
+# a held object counts as touched and the gate does nothing.
+MAX_CONTACT_GATE_MM = 50.0
 
 
 @dc.dataclass
@@ -208,6 +211,13 @@ class EstimatorConfig:
     motion_mixture: str = "none"
     stay_share: float = 0.5
     stay_share_bounds: list[float] = dc.field(default_factory=lambda: [0.1, 0.9])
+    # Beyond the paper, "an object that no finger touches does not move" (the table holds it):
+    # with a gate > 0 (mm), at an update where the estimate's mean is within the gate of a
+    # fingertip pad or finger link, each particle whose footprint is farther than the gate
+    # from all of them takes neither the displacement nor the motion noise. Otherwise (the
+    # approach, or a mean away from the fingers) every particle moves. 0: every particle
+    # always moves (the paper's).
+    motion_contact_gate_mm: float = 0.0
     resample_ess_fraction: float = 0.5
     reject_penetrating: bool = True
     fiducial_noise_std: float = 0.0005
@@ -769,6 +779,9 @@ def validate(s: Scenario) -> None:
     _one_of("estimator.motion_model", e.motion_model, ("replay", "controller"))
     _one_of("estimator.state", e.state, ("xy", "xytheta"))
     _one_of("estimator.motion_mixture", e.motion_mixture, ("none", "fixed", "adaptive"))
+    if not 0.0 <= e.motion_contact_gate_mm <= MAX_CONTACT_GATE_MM:
+        raise ScenarioError(f"estimator.motion_contact_gate_mm must be in [0, "
+                            f"{MAX_CONTACT_GATE_MM:g}] (mm), got {e.motion_contact_gate_mm}")
     _length("estimator.stay_share_bounds", e.stay_share_bounds, 2)
     lo, hi = e.stay_share_bounds
     if not 0 <= lo <= e.stay_share <= hi <= 1:

@@ -11,7 +11,9 @@ State x = (x, y) of the object's axis in W [m] (`estimator.state: xy`, the paper
    replays the measured joint motion since the last update in a hand + object plant, started at
    the current estimate. Beyond the paper (`estimator.motion_mixture`), a share of the particles
    stays put instead ("the object did not move": held by friction while the fingers work),
-   fixed or adapted to the posterior weight of the particles that stayed.
+   fixed or adapted to the posterior weight of the particles that stayed; or
+   (`estimator.motion_contact_gate_mm`) the particles that no finger touches take neither the
+   displacement nor the noise while the mean estimate is touched (`untouched`).
 2. sensor model (exactly the paper's, `pf_core.beam_log_likelihood`): z*_ij from the hand's
    forward kinematics at the MEASURED joints (a private hand + table plant), the object's shape
    cast at every particle pose (one vectorized call, particles x beams) with the one ray caster
@@ -159,6 +161,7 @@ class ParticleFilterEstimator(LeafSystem):
         self._mixture = cfg.motion_mixture
         self._initial_stay_share = 0.0 if self._mixture == "none" else float(cfg.stay_share)
         self._stay_bounds = tuple(float(v) for v in cfg.stay_share_bounds)
+        self._contact_gate = float(cfg.motion_contact_gate_mm) * 1e-3  # m
         self._motion = motion_model
         if self._motion is None and self.mode != "fiducial":
             self._motion = ObjectMotionModel(scenario)
@@ -296,7 +299,8 @@ class ParticleFilterEstimator(LeafSystem):
         `s.q_prev` to `q6`, over which the motion model replays them. With a mixture
         (`estimator.motion_mixture` not "none") and a non-zero displacement, each particle stays
         put with probability `s.stay_share` (`stayed`, (N,) bool; None otherwise); the noise
-        applies to all."""
+        applies to all. With `estimator.motion_contact_gate_mm` > 0, the particles `untouched`
+        returns keep their place (neither displacement nor noise)."""
         q6 = np.asarray(q6, float)
         if displacement is None:
             if self._motion is not None and np.all(np.isfinite(s.q_prev)):
@@ -313,9 +317,22 @@ class ParticleFilterEstimator(LeafSystem):
         if self._mixture != "none" and np.any(disp != 0.0):
             stayed = rng.random(self.N) < s.stay_share
             particles[stayed] -= disp[: self.D]
+        if self._contact_gate > 0:
+            held = self.untouched(s, q6)
+            particles[held] = s.particles[held]
         if self.D == 3:
             particles[:, 2] = (particles[:, 2] + np.pi) % (2 * np.pi) - np.pi
         return particles, disp, stayed
+
+    def untouched(self, s: PFState, q6) -> np.ndarray:
+        """(N,) bool: the particles that `estimator.motion_contact_gate_mm` holds in place at
+        joints q6: those farther than the gate from every pad and finger link, when the mean
+        estimate is within it (no particle otherwise)."""
+        sensor, gate = self._sensor, self._contact_gate
+        view = sensor.hand_view(q6)
+        if not sensor.clearance(np.asarray(s.mean, float)[None, :2], view)[0] <= gate:
+            return np.zeros(self.N, bool)
+        return sensor.clearance(s.particles, view) > gate
 
     def step(self, s: PFState, q6, z_raw, displacement=None,
              duration: float | None = None) -> PFState:

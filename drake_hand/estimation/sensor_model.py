@@ -21,7 +21,8 @@ from pydrake.multibody.tree import BodyIndex
 
 from drake_hand.geometry.raycast import (NJIT, cast, nearest_box_cylinder_hits,
                                          upright_cylinder_hits)
-from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, planar_radius
+from drake_hand.hand.kinematics import (PAD_RADIUS, FingertipKinematics, footprint_radius,
+                                        planar_radius)
 from drake_hand.hand.models import object_half_height
 from drake_hand.hand.plant import make_hand_plant
 from drake_hand.scenario import Scenario
@@ -60,6 +61,7 @@ class BeamSensorModel:
         self._z_max = cfg.z_max_mm
         self._z_obj = object_half_height(obj.shape)
         self._radius = planar_radius(obj.shape)
+        self._reach = footprint_radius(obj.shape)
         tof = scenario.tof
         self._cone = float(np.deg2rad(cone_half_angle_deg))
         self._cone_rays = int(cone_rays)
@@ -92,6 +94,12 @@ class BeamSensorModel:
                 link_half.append(0.5 * np.array(t.dims[:2]))
         self._link_idx = np.array(link_idx, int)
         self._link_half = np.array(link_half).reshape(-1, 2)
+        moved = {int(b) for b in plant.GetBodiesKinematicallyAffectedBy(
+            [j.index() for j in h.joints])}
+        # The links that the finger joints move (the palm's boxes are not fingers: `clearance`).
+        self._finger_links = np.array(
+            [int(self._beams.target_bodies[k]) in moved for k in self._link_idx], bool)
+        self._finger_link_idx = self._link_idx[self._finger_links]
         # Hand-geometry casting: boxes and cylinders in one compiled loop, other kinds by `cast`
         # (the indices by kind are also what experiments/pf_reference.py casts with).
         kinds = np.array([t.kind for t in self._beams.targets])
@@ -111,8 +119,6 @@ class BeamSensorModel:
         self._excluded = groups[:, None] == self._beams.sensor_groups[None, :]
         # The targets on bodies that the finger joints do not move (palm, table, spools: only
         # the finger joints are ever set in this context) are posed once.
-        moved = {int(b) for b in plant.GetBodiesKinematicallyAffectedBy(
-            [j.index() for j in h.joints])}
         self._moving = [k for k, b in enumerate(self._beams.target_bodies) if int(b) in moved]
         _, _, self._static_R, self._static_pos = self._beams.poses_from_plant(
             plant, self._fk_context)
@@ -231,6 +237,17 @@ class BeamSensorModel:
             return t
         return cast(o[None], d[None], [self._obj_target], [R], [p])
 
+    def clearance(self, particles, view: HandView) -> np.ndarray:
+        """(N,) [m]: the planar gap between each particle's footprint and the nearest fingertip
+        pad (circle of PAD_RADIUS about the module-arc centre) or finger link (box) at `view`'s
+        joints; negative where they overlap. A box's footprint is taken as its circumscribed
+        circle, so a box counts as nearer than it is (never as untouched when it is touched)."""
+        k = self._finger_link_idx
+        return _clearance(np.ascontiguousarray(particles[:, 0]),
+                          np.ascontiguousarray(particles[:, 1]), view.pad_centers,
+                          self._reach + PAD_RADIUS, self._reach, view.target_rotations[k],
+                          view.target_positions[k], self._link_half[self._finger_links])
+
     def penetrating(self, particles, view: HandView) -> np.ndarray:
         """(N,) bool: the particle's footprint overlaps a pad or finger link (planar check)."""
         k = self._link_idx
@@ -330,6 +347,34 @@ def _penetrating(x, y, pad_centers, r_pad, r_link, link_R, link_pos, link_half):
             ey = 0.0 if ey < 0.0 else ey
             bad[i] |= ex * ex + ey * ey < rl2
     return bad
+
+
+@numba.njit(**NJIT)
+def _clearance(x, y, pad_centers, r_pad, r_link, link_R, link_pos, link_half):
+    """`BeamSensorModel.clearance`'s loops over the particles at (x, y) (N,) each: the distance
+    to the nearest pad centre less r_pad, or to the nearest link box (half sizes link_half in
+    its own frame) less r_link."""
+    n = x.shape[0]
+    gap = np.full(n, np.inf)
+    for c in range(pad_centers.shape[0]):
+        cx, cy = pad_centers[c, 0], pad_centers[c, 1]
+        for i in range(n):
+            g = math.hypot(x[i] - cx, y[i] - cy) - r_pad
+            if g < gap[i]:
+                gap[i] = g
+    for k in range(link_pos.shape[0]):
+        px, py = link_pos[k, 0], link_pos[k, 1]
+        r00, r10, r01, r11 = link_R[k, 0, 0], link_R[k, 1, 0], link_R[k, 0, 1], link_R[k, 1, 1]
+        hx, hy = link_half[k, 0], link_half[k, 1]
+        for i in range(n):
+            wx = x[i] - px
+            wy = y[i] - py
+            ex = max(abs(wx * r00 + wy * r10) - hx, 0.0)
+            ey = max(abs(wx * r01 + wy * r11) - hy, 0.0)
+            g = math.hypot(ex, ey) - r_link
+            if g < gap[i]:
+                gap[i] = g
+    return gap
 
 
 def _bounding_radius(target) -> float:

@@ -84,6 +84,14 @@ def planar_radius(shape) -> float:
     return shape.radius
 
 
+def footprint_radius(shape) -> float:
+    """The radius [m] of the circle about the object's axis that contains its footprint in the
+    table plane (a box's half-diagonal; a cylinder's radius)."""
+    if isinstance(shape, Box):
+        return 0.5 * float(np.hypot(shape.size[0], shape.size[1]))
+    return float(shape.radius)
+
+
 class PlanarHandKinematics:
     """Vectorized planar forward kinematics of the two pad centres (W frame x, y in m).
 
