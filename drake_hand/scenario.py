@@ -218,6 +218,10 @@ class EstimatorConfig:
     # approach, or a mean away from the fingers) every particle moves. 0: every particle
     # always moves (the paper's).
     motion_contact_gate_mm: float = 0.0
+    # Beyond the paper, "a hand that did not move did not move the object": at an update where
+    # no finger joint moved by more than 1.5 encoder counts since the last one, the motion
+    # noise is scaled by this (0-1). 1: the same noise at every update (the paper's).
+    still_noise_scale: float = 1.0
     resample_ess_fraction: float = 0.5
     reject_penetrating: bool = True
     fiducial_noise_std: float = 0.0005
@@ -779,6 +783,9 @@ def validate(s: Scenario) -> None:
     _one_of("estimator.motion_model", e.motion_model, ("replay", "controller"))
     _one_of("estimator.state", e.state, ("xy", "xytheta"))
     _one_of("estimator.motion_mixture", e.motion_mixture, ("none", "fixed", "adaptive"))
+    if not 0.0 <= e.still_noise_scale <= 1.0:
+        raise ScenarioError(f"estimator.still_noise_scale must be in [0, 1], got "
+                            f"{e.still_noise_scale}")
     if not 0.0 <= e.motion_contact_gate_mm <= MAX_CONTACT_GATE_MM:
         raise ScenarioError(f"estimator.motion_contact_gate_mm must be in [0, "
                             f"{MAX_CONTACT_GATE_MM:g}] (mm), got {e.motion_contact_gate_mm}")

@@ -41,7 +41,12 @@ from drake_hand.hand.kinematics import yaw_from_quaternion
 from drake_hand.hand.plant import add_hand_plant, object_pose
 from drake_hand.scenario import Scenario
 
-__all__ = ["ObjectMotionModel"]
+__all__ = ["ObjectMotionModel", "joints_still_threshold"]
+
+
+def joints_still_threshold(scenario: Scenario) -> float:
+    """The largest joint move (rad) that counts as no move: 1.5 counts of the joint encoders."""
+    return 1.5 * 2.0 * np.pi / 2 ** scenario.encoders.bits
 
 
 class ObjectMotionModel:
@@ -52,9 +57,8 @@ class ObjectMotionModel:
         self.scenario = scenario
         self.time_step = float(time_step)
         self.subtract_null_drift = subtract_null_drift
-        if still_threshold is None:
-            still_threshold = 1.5 * 2.0 * np.pi / 2 ** scenario.encoders.bits
-        self.still_threshold = float(still_threshold)
+        self.still_threshold = float(joints_still_threshold(scenario) if still_threshold is None
+                                     else still_threshold)
         builder = DiagramBuilder()
         plant, scene_graph, h = add_hand_plant(builder, scenario, time_step=self.time_step,
                                                finger_position_control=True)

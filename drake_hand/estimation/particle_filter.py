@@ -13,7 +13,8 @@ State x = (x, y) of the object's axis in W [m] (`estimator.state: xy`, the paper
    stays put instead ("the object did not move": held by friction while the fingers work),
    fixed or adapted to the posterior weight of the particles that stayed; or
    (`estimator.motion_contact_gate_mm`) the particles that no finger touches take neither the
-   displacement nor the noise while the mean estimate is touched (`untouched`).
+   displacement nor the noise while the mean estimate is touched (`untouched`); or
+   (`estimator.still_noise_scale`) the noise shrinks at updates where no joint moved.
 2. sensor model (exactly the paper's, `pf_core.beam_log_likelihood`): z*_ij from the hand's
    forward kinematics at the MEASURED joints (a private hand + table plant), the object's shape
    cast at every particle pose (one vectorized call, particles x beams) with the one ray caster
@@ -47,7 +48,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_hand.estimation.motion_model import ObjectMotionModel
+from drake_hand.estimation.motion_model import ObjectMotionModel, joints_still_threshold
 from drake_hand.estimation.pf_core import (
     beam_log_likelihood,
     effective_sample_size,
@@ -162,6 +163,8 @@ class ParticleFilterEstimator(LeafSystem):
         self._initial_stay_share = 0.0 if self._mixture == "none" else float(cfg.stay_share)
         self._stay_bounds = tuple(float(v) for v in cfg.stay_share_bounds)
         self._contact_gate = float(cfg.motion_contact_gate_mm) * 1e-3  # m
+        self._still_noise_scale = float(cfg.still_noise_scale)
+        self._still_threshold = joints_still_threshold(scenario)
         self._motion = motion_model
         if self._motion is None and self.mode != "fiducial":
             self._motion = ObjectMotionModel(scenario)
@@ -300,7 +303,9 @@ class ParticleFilterEstimator(LeafSystem):
         (`estimator.motion_mixture` not "none") and a non-zero displacement, each particle stays
         put with probability `s.stay_share` (`stayed`, (N,) bool; None otherwise); the noise
         applies to all. With `estimator.motion_contact_gate_mm` > 0, the particles `untouched`
-        returns keep their place (neither displacement nor noise)."""
+        returns keep their place (neither displacement nor noise); with
+        `estimator.still_noise_scale` below 1 the noise is scaled by it when the hand is still
+        (`hand_still`)."""
         q6 = np.asarray(q6, float)
         if displacement is None:
             if self._motion is not None and np.all(np.isfinite(s.q_prev)):
@@ -312,7 +317,10 @@ class ParticleFilterEstimator(LeafSystem):
         disp[: len(displacement)] = displacement
         if not np.all(np.isfinite(disp)):
             disp[:] = 0.0
-        particles = s.particles + disp[: self.D] + rng.normal(size=s.particles.shape) * self._motion_std
+        std = self._motion_std
+        if self._still_noise_scale != 1.0 and self.hand_still(s, q6):
+            std = std * self._still_noise_scale
+        particles = s.particles + disp[: self.D] + rng.normal(size=s.particles.shape) * std
         stayed = None
         if self._mixture != "none" and np.any(disp != 0.0):
             stayed = rng.random(self.N) < s.stay_share
@@ -323,6 +331,12 @@ class ParticleFilterEstimator(LeafSystem):
         if self.D == 3:
             particles[:, 2] = (particles[:, 2] + np.pi) % (2 * np.pi) - np.pi
         return particles, disp, stayed
+
+    def hand_still(self, s: PFState, q6) -> bool:
+        """No finger joint moved by more than the encoders' still threshold since the last
+        update (`s.q_prev`; False before the first)."""
+        return bool(np.all(np.isfinite(s.q_prev))
+                    and np.max(np.abs(np.asarray(q6, float) - s.q_prev)) <= self._still_threshold)
 
     def untouched(self, s: PFState, q6) -> np.ndarray:
         """(N,) bool: the particles that `estimator.motion_contact_gate_mm` holds in place at
