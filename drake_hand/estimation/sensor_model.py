@@ -249,14 +249,13 @@ class BeamSensorModel:
                           view.target_positions[k], self._link_half[self._finger_links])
 
     def penetrating(self, particles, view: HandView) -> np.ndarray:
-        """(N,) bool: the particle's footprint (its inscribed circle) overlaps a pad or a link
-        box of the hand by more than PENETRATION_TOLERANCE (planar check)."""
+        """(N,) bool: the particle's footprint overlaps a pad or finger link (planar check)."""
         k = self._link_idx
-        r = self._radius - PENETRATION_TOLERANCE
-        return _clearance(np.ascontiguousarray(particles[:, 0]),
-                          np.ascontiguousarray(particles[:, 1]), view.pad_centers,
-                          r + PAD_RADIUS, r, view.target_rotations[k], view.target_positions[k],
-                          self._link_half) < 0.0
+        return _penetrating(np.ascontiguousarray(particles[:, 0]),
+                            np.ascontiguousarray(particles[:, 1]), view.pad_centers, self._radius + PAD_RADIUS
+                            - PENETRATION_TOLERANCE, self._radius - PENETRATION_TOLERANCE,
+                            view.target_rotations[k], view.target_positions[k],
+                            self._link_half)
 
 
 @numba.njit(**NJIT)
@@ -319,19 +318,22 @@ def _reading_mm(t, no_target_beyond, z_max, min_range):
 
 
 @numba.njit(**NJIT)
-def _clearance(x, y, pad_centers, r_pad, r_link, link_R, link_pos, link_half):
-    """`BeamSensorModel.clearance`'s and `penetrating`'s loops over the particles at (x, y)
-    (N,) each: the distance to the nearest pad centre less r_pad, or to the nearest link box
-    (half sizes link_half in its own frame) less r_link (inf with neither; NaN positions stay
-    inf: never penetrating)."""
+def _penetrating(x, y, pad_centers, r_pad, r_link, link_R, link_pos, link_half):
+    """`BeamSensorModel.penetrating`'s loops over the particles at (x, y) (N,) each: footprints
+    (radius r + pad radius - tolerance about the pad centres, r - tolerance beyond the link
+    boxes' half sizes)."""
     n = x.shape[0]
-    gap = np.full(n, np.inf)
+    bad = np.zeros(n, np.bool_)
+    rp2 = r_pad * r_pad
     for c in range(pad_centers.shape[0]):
         cx, cy = pad_centers[c, 0], pad_centers[c, 1]
         for i in range(n):
-            g = math.hypot(x[i] - cx, y[i] - cy) - r_pad
-            if g < gap[i]:
-                gap[i] = g
+            dx = x[i] - cx
+            dy = y[i] - cy
+            bad[i] |= dx * dx + dy * dy < rp2
+    if not r_link > 0:
+        return bad
+    rl2 = r_link * r_link
     for k in range(link_pos.shape[0]):
         px, py = link_pos[k, 0], link_pos[k, 1]
         r00, r10, r01, r11 = link_R[k, 0, 0], link_R[k, 1, 0], link_R[k, 0, 1], link_R[k, 1, 1]
@@ -339,11 +341,39 @@ def _clearance(x, y, pad_centers, r_pad, r_link, link_R, link_pos, link_half):
         for i in range(n):
             wx = x[i] - px
             wy = y[i] - py
-            ex = max(abs(wx * r00 + wy * r10) - hx, 0.0)
-            ey = max(abs(wx * r01 + wy * r11) - hy, 0.0)
-            g = math.hypot(ex, ey) - r_link
-            if g < gap[i]:
-                gap[i] = g
+            ex = abs(wx * r00 + wy * r10) - hx
+            ey = abs(wx * r01 + wy * r11) - hy
+            ex = 0.0 if ex < 0.0 else ex  # np.maximum(ex, 0): NaN stays NaN
+            ey = 0.0 if ey < 0.0 else ey
+            bad[i] |= ex * ex + ey * ey < rl2
+    return bad
+
+
+@numba.njit(**NJIT)
+def _clearance(x, y, pad_centers, r_pad, r_link, link_R, link_pos, link_half):
+    """`BeamSensorModel.clearance`'s loops over the particles at (x, y) (N,) each: the distance
+    to the nearest pad centre less r_pad, or to the nearest link box (half sizes link_half in
+    its own frame) less r_link (inf with neither). Squared distances are compared, one square
+    root per group and particle."""
+    n = x.shape[0]
+    gap = np.full(n, np.inf)
+    for i in range(n):
+        d2 = np.inf
+        for c in range(pad_centers.shape[0]):
+            dx = x[i] - pad_centers[c, 0]
+            dy = y[i] - pad_centers[c, 1]
+            d2 = min(d2, dx * dx + dy * dy)
+        if pad_centers.shape[0]:
+            gap[i] = math.sqrt(d2) - r_pad
+        e2 = np.inf
+        for k in range(link_pos.shape[0]):
+            wx = x[i] - link_pos[k, 0]
+            wy = y[i] - link_pos[k, 1]
+            ex = max(abs(wx * link_R[k, 0, 0] + wy * link_R[k, 1, 0]) - link_half[k, 0], 0.0)
+            ey = max(abs(wx * link_R[k, 0, 1] + wy * link_R[k, 1, 1]) - link_half[k, 1], 0.0)
+            e2 = min(e2, ex * ex + ey * ey)
+        if link_pos.shape[0]:
+            gap[i] = min(gap[i], math.sqrt(e2) - r_link)
     return gap
 
 
