@@ -21,8 +21,8 @@ def angle_to_counts(q: np.ndarray, counts_per_revolution: int) -> np.ndarray:
 
 
 def joint_encoder_offsets(encoders) -> np.ndarray:
-    """The joint encoders' zero errors (6,) [rad, JOINT_NAMES order] of an `EncoderConfig` (`offset_deg`; zeros
-    when none): what each encoder reads beyond its joint's true angle."""
+    """The joint encoders' zero errors (6,) [rad, JOINT_NAMES order] of an `EncoderConfig`
+    (`offset_deg`; zeros when none): what each encoder reads beyond its joint's true angle."""
     if not encoders.offset_deg:
         return np.zeros(len(JOINT_NAMES))
     return np.deg2rad(np.asarray(encoders.offset_deg, float))
