@@ -222,6 +222,11 @@ class EstimatorConfig:
     # no finger joint moved by more than 1.5 encoder counts since the last one, the motion
     # noise is scaled by this (0-1). 1: the same noise at every update (the paper's).
     still_noise_scale: float = 1.0
+    # Beyond the paper, a motion noise that grows with the motion (as odometry's does): at each
+    # update the noise is motion_noise_std times floor + (1 - floor) * min(1, d / s), d the
+    # expected displacement's planar length and s motion_noise_std's x entry (m per update).
+    # A still object's estimate then diffuses at the floor's share. 1: the paper's.
+    motion_noise_floor: float = 1.0
     resample_ess_fraction: float = 0.5
     reject_penetrating: bool = True
     fiducial_noise_std: float = 0.0005
@@ -786,6 +791,9 @@ def validate(s: Scenario) -> None:
     if not 0.0 <= e.still_noise_scale <= 1.0:
         raise ScenarioError(f"estimator.still_noise_scale must be in [0, 1], got "
                             f"{e.still_noise_scale}")
+    if not 0.0 <= e.motion_noise_floor <= 1.0:
+        raise ScenarioError(f"estimator.motion_noise_floor must be in [0, 1], got "
+                            f"{e.motion_noise_floor}")
     if not 0.0 <= e.motion_contact_gate_mm <= MAX_CONTACT_GATE_MM:
         raise ScenarioError(f"estimator.motion_contact_gate_mm must be in [0, "
                             f"{MAX_CONTACT_GATE_MM:g}] (mm), got {e.motion_contact_gate_mm}")

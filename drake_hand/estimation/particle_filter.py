@@ -14,7 +14,8 @@ State x = (x, y) of the object's axis in W [m] (`estimator.state: xy`, the paper
    fixed or adapted to the posterior weight of the particles that stayed; or
    (`estimator.motion_contact_gate_mm`) the particles that no finger touches take neither the
    displacement nor the noise while the mean estimate is touched (`untouched`); or
-   (`estimator.still_noise_scale`) the noise shrinks at updates where no joint moved.
+   (`estimator.still_noise_scale`) the noise shrinks at updates where no joint moved; or
+   (`estimator.motion_noise_floor`) it grows with the expected displacement from a floor.
 2. sensor model (exactly the paper's, `pf_core.beam_log_likelihood`): z*_ij from the hand's
    forward kinematics at the MEASURED joints (a private hand + table plant), the object's shape
    cast at every particle pose (one vectorized call, particles x beams) with the one ray caster
@@ -165,6 +166,7 @@ class ParticleFilterEstimator(LeafSystem):
         self._contact_gate = float(cfg.motion_contact_gate_mm) * 1e-3  # m
         self._still_noise_scale = float(cfg.still_noise_scale)
         self._still_threshold = joints_still_threshold(scenario)
+        self._noise_floor = float(cfg.motion_noise_floor)
         self._motion = motion_model
         if self._motion is None and self.mode != "fiducial":
             self._motion = ObjectMotionModel(scenario)
@@ -305,7 +307,7 @@ class ParticleFilterEstimator(LeafSystem):
         applies to all. With `estimator.motion_contact_gate_mm` > 0, the particles `untouched`
         returns keep their place (neither displacement nor noise); with
         `estimator.still_noise_scale` below 1 the noise is scaled by it when the hand is still
-        (`hand_still`)."""
+        (`hand_still`); with `estimator.motion_noise_floor` below 1 by `noise_share`."""
         q6 = np.asarray(q6, float)
         if displacement is None:
             if self._motion is not None and np.all(np.isfinite(s.q_prev)):
@@ -320,6 +322,8 @@ class ParticleFilterEstimator(LeafSystem):
         std = self._motion_std
         if self._still_noise_scale != 1.0 and self.hand_still(s, q6):
             std = std * self._still_noise_scale
+        if self._noise_floor != 1.0:
+            std = std * self.noise_share(disp)
         particles = s.particles + disp[: self.D] + rng.normal(size=s.particles.shape) * std
         stayed = None
         if self._mixture != "none" and np.any(disp != 0.0):
@@ -331,6 +335,14 @@ class ParticleFilterEstimator(LeafSystem):
         if self.D == 3:
             particles[:, 2] = (particles[:, 2] + np.pi) % (2 * np.pi) - np.pi
         return particles, disp, stayed
+
+    def noise_share(self, displacement) -> float:
+        """The share of motion_noise_std that `estimator.motion_noise_floor` applies at an
+        update whose expected displacement (m, W) is `displacement`: the floor, rising linearly
+        with the displacement's planar length to 1 at motion_noise_std's x entry."""
+        d, s = float(np.hypot(displacement[0], displacement[1])), self._cfg.motion_noise_std[0]
+        ramp = min(1.0, d / s) if s > 0 else 1.0
+        return self._noise_floor + (1.0 - self._noise_floor) * ramp
 
     def hand_still(self, s: PFState, q6) -> bool:
         """No finger joint moved by more than the encoders' still threshold since the last
