@@ -113,8 +113,8 @@ def test_trial_command_json(tmp_path):
                 "real_time_factor", "decision_ms_median", "series", "seeds", "seed_set",
                 "scenario_hash", "machine", "world"):
         assert key in d, key
-    assert set(d["machine"]) >= {"cpu", "cpu_mhz", "cpu_cache", "cores", "python", "drake",
-                                 "numpy", "git_commit"}
+    assert set(d["machine"]) >= {"cpu", "cpu_family", "cpu_mhz", "cpu_cache", "cores", "python",
+                                 "drake", "numpy", "git_commit"}
     assert len(d["scenario_hash"]) == 64 and d["world"] == {}
     q = np.asarray(d["series"]["joint_position"])
     assert q.shape == (len(d["series"]["t"]), 6) and np.all(np.isfinite(q))

@@ -13,10 +13,11 @@ from pathlib import Path
 
 
 def machine_info() -> dict:
-    """CPU model, clock (MHz) and cache size as /proc/cpuinfo gives them, cores, Python, Drake
-    and numpy versions, platform and the git commit. The CPU's name does not tell a VM's speed:
-    the same commit ran 1.7-2.6x slower on the 2-core "AMD EPYC" VM (2445 MHz, 512 KB) than on
-    the 2-core Intel Xeon VM before it (README, Results)."""
+    """CPU model, family and model number, clock (MHz) and cache size as /proc/cpuinfo gives
+    them, cores, Python, Drake and numpy versions, platform and the git commit. The CPU's name
+    does not tell a VM's speed: the same commit ran 1.7-2.6x slower on a 2-core "AMD EPYC" VM
+    (2445 MHz, 512 KB) than on the 2-core Intel Xeon VM before it, and 2.5x faster on a
+    2-core "AMD EPYC" of family 26 (2596 MHz, 1024 KB; README, Results)."""
     return dict(_machine_info())
 
 
@@ -32,6 +33,8 @@ def _machine_info() -> dict:
     mhz = info.get("cpu MHz")
     return {
         "cpu": info.get("model name") or platform.processor() or platform.machine(),
+        "cpu_family": info.get("cpu family"),
+        "cpu_model_number": info.get("model"),
         "cpu_mhz": float(mhz) if mhz else None,
         "cpu_cache": info.get("cache size"),
         "cores": os.cpu_count(),
