@@ -89,3 +89,15 @@ def test_encoder_zero_errors_are_named_not_hidden():
     off = fit_tof_calibration(model, q, z, cones_deg=CONES)
     assert np.max(np.abs(np.asarray(off.offset_mm) - OFFSETS)) > 1.5
     assert len(off.misfit_sensors()) >= 2, off.lack_of_fit_f
+    # One sentence names them (1-based) with their F, in the CLI, the trial log and the YAML.
+    assert clean.misfit_warning() is None
+    warning = off.misfit_warning()
+    assert f"sensor(s) {off.misfit_sensors()[0] + 1}," in warning and "encoder zeros" in warning
+    assert f"{off.lack_of_fit_f[off.misfit_sensors()[0]]:.1f}" in warning
+    from drake_hand.experiments.calibration_sweep import calibration_yaml
+
+    yaml_text = calibration_yaml(off)
+    assert "lack-of-fit" in yaml_text and "encoder" in yaml_text
+    assert all(line.startswith("#") for line in yaml_text.splitlines()
+               if "lack-of-fit" in line)
+    assert "lack-of-fit" not in calibration_yaml(clean)

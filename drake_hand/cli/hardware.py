@@ -337,7 +337,6 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         if s.estimator.calibration != "none":
             _fail(f"estimator.calibration = {s.estimator.calibration!r}: the fit is against "
                   "the filter's uncalibrated model; use a scenario with 'none'", 2)
-        from drake_hand.estimation.calibration import LACK_OF_FIT_F
         from drake_hand.experiments import calibration_sweep as cs
 
         where = ("the emulated hardware" if emulated else "the hand" if hardware
@@ -374,15 +373,9 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             typer.echo(f"warning: sensor {j + 1}'s offset rests on {cal.used[j]} usable readings "
                        f"(a dead sensor, or its beam saw nothing in range during the sweep; "
                        f"{'kept at 0' if cal.used[j] == 0 else 'unreliable'})", err=True)
-        if cal.misfit_sensors():
-            worst = max(cal.misfit_sensors(), key=lambda j: cal.lack_of_fit_f[j])
-            typer.echo(f"warning: the readings of sensor(s) "
-                       f"{', '.join(str(j + 1) for j in cal.misfit_sensors())} vary between "
-                       f"configurations more than their noise and an offset explain (lack-of-fit "
-                       f"F up to {cal.lack_of_fit_f[worst]:.1f}, above {LACK_OF_FIT_F:g}): the "
-                       "hand does not move as its model says; check the encoder zeros "
-                       "(hardware config encoder_zero_offsets) before using the offsets",
-                       err=True)
+        if cal.misfit_warning():
+            typer.echo(f"warning: {cal.misfit_warning()} (on the hand: the hardware config's "
+                       "encoder_zero_offsets)", err=True)
         if run.truth is not None:
             typer.echo(f"against the simulated sensors: offsets {summary['offset_error_mm_rms']:.2f}"
                        f" mm RMS ({summary['offset_error_mm_max']:.2f} at most), cone "

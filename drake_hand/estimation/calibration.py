@@ -30,6 +30,7 @@ from scipy import stats
 from drake_hand.estimation.sensor_model import BeamSensorModel
 from drake_hand.hand.grasp import preset_grasp
 from drake_hand.scenario import Scenario
+from drake_hand.sensing.tof_system import NUM_BEAMS
 
 __all__ = ["ToFCalibration", "calibration_joint_angles", "fit_tof_calibration", "lack_of_fit"]
 
@@ -59,8 +60,8 @@ class ToFCalibration:
     used: list
     cost: dict
     # Per sensor: the lack-of-fit F statistic and its p-value (None without replicates).
-    lack_of_fit_f: list = dc.field(default_factory=lambda: [None] * 8)
-    lack_of_fit_p: list = dc.field(default_factory=lambda: [None] * 8)
+    lack_of_fit_f: list = dc.field(default_factory=lambda: [None] * NUM_BEAMS)
+    lack_of_fit_p: list = dc.field(default_factory=lambda: [None] * NUM_BEAMS)
 
     def thin_sensors(self, minimum: int = MIN_READINGS) -> list[int]:
         """Sensors (0-based) whose offset rests on fewer than `minimum` usable readings: a dead
@@ -71,6 +72,18 @@ class ToFCalibration:
         """Sensors (0-based) whose readings vary between configurations more than their noise
         and the fitted offset and cone explain (lack-of-fit F above `threshold`)."""
         return [j for j, f in enumerate(self.lack_of_fit_f) if f is not None and f > threshold]
+
+    def misfit_warning(self, threshold: float = LACK_OF_FIT_F) -> str | None:
+        """The one sentence that names the `misfit_sensors` (1-based) and their F, and what to
+        check; None when no sensor is named."""
+        bad = self.misfit_sensors(threshold)
+        if not bad:
+            return None
+        return (f"the readings of sensor(s) {', '.join(str(j + 1) for j in bad)} vary between "
+                f"configurations more than their noise and an offset explain (lack-of-fit F "
+                f"{', '.join(f'{self.lack_of_fit_f[j]:.1f}' for j in bad)}, above "
+                f"{threshold:g}): the hand does not move as its model says; check the encoder "
+                f"zeros before using the offsets")
 
     def apply(self, scenario: Scenario) -> Scenario:
         """A copy of `scenario` whose filter uses this calibration."""
@@ -112,7 +125,7 @@ def fit_tof_calibration(scenario: Scenario, joint_angles, readings_mm,
         ok = (z > lo) & (z < hi) & (t > lo) & (t < hi)
         r = np.where(ok, z - t, np.nan)
         offset = np.array([np.median(r[ok[:, j], j]) if ok[:, j].any() else 0.0
-                           for j in range(8)])
+                           for j in range(NUM_BEAMS)])
         e = np.abs(r - offset)[ok]
         cost = np.sum(np.where(e <= HUBER_MM, 0.5 * e ** 2, HUBER_MM * (e - 0.5 * HUBER_MM)))
         return float(cost) / max(1, e.size), offset, ok.sum(axis=0), r - offset, ok
@@ -125,7 +138,7 @@ def fit_tof_calibration(scenario: Scenario, joint_angles, readings_mm,
             fits[float(c)] = fit_at(float(c))
     cone = min(fits, key=lambda c: fits[c][0])
     _, offset, used, residual, ok = fits[cone]
-    tests = [lack_of_fit(residual[ok[:, j], j], inverse[ok[:, j]]) for j in range(8)]
+    tests = [lack_of_fit(residual[ok[:, j], j], inverse[ok[:, j]]) for j in range(NUM_BEAMS)]
     return ToFCalibration([float(v) for v in offset], cone, [int(n) for n in used],
                           {c: f[0] for c, f in sorted(fits.items())},
                           [f for f, _ in tests], [p for _, p in tests])

@@ -233,12 +233,12 @@ class ParticleFilterEstimator(LeafSystem):
         return m3, c3
 
     def sensor_update(self, s: PFState, q6, z_raw, rng, *, particles=None, log_w=None,
-                      stayed=None):
+                      stayed=None, view=None):
         """Weights from the readings, penetration check, resampling. Returns a new PFState.
 
         `stayed` (N,) bool: the particles that the mixture motion model left in place (see
         `predict`); with `motion_mixture: adaptive` the stay share becomes their posterior
-        weight."""
+        weight. `view`: the sensor model's `hand_view(q6)`, when the caller has it."""
         cfg = self._cfg
         particles = s.particles if particles is None else particles
         log_w = s.log_w if log_w is None else log_w
@@ -247,7 +247,7 @@ class ParticleFilterEstimator(LeafSystem):
         if not np.all(np.isfinite(q6)):
             log.warning("estimator: non-finite joint measurement %s; skipping the update", q6)
             return dc.replace(s, particles=particles, log_w=log_w, rejected=s.rejected + n_rej)
-        view = self._sensor.hand_view(q6)
+        view = self._sensor.hand_view(q6) if view is None else view
         z_exp, (z_hand, on_object) = self._sensor.expected_readings(
             particles, view, with_object_mask=True)
         if self.mode == "tactile":
@@ -298,7 +298,8 @@ class ParticleFilterEstimator(LeafSystem):
         return dc.replace(s, particles=particles, log_w=new_log_w, mean=mean, cov=cov, ess=ess,
                           resamples=resamples, **counters)
 
-    def predict(self, s: PFState, q6, rng, displacement=None, duration: float | None = None):
+    def predict(self, s: PFState, q6, rng, displacement=None, duration: float | None = None,
+                view=None):
         """Motion model: returns (particles moved by the displacement + noise, displacement,
         stayed). `duration` (s, default the update period) is the time the joints took from
         `s.q_prev` to `q6`, over which the motion model replays them. With a mixture
@@ -307,7 +308,8 @@ class ParticleFilterEstimator(LeafSystem):
         applies to all. With `estimator.motion_contact_gate_mm` > 0, the particles `untouched`
         returns keep their place (neither displacement nor noise); with
         `estimator.still_noise_scale` below 1 the noise is scaled by it when the hand is still
-        (`hand_still`); with `estimator.motion_noise_floor` below 1 by `noise_share`."""
+        (`hand_still`); with `estimator.motion_noise_floor` below 1 by `noise_share`. `view`
+        as `sensor_update`'s."""
         q6 = np.asarray(q6, float)
         if displacement is None:
             if self._motion is not None and np.all(np.isfinite(s.q_prev)):
@@ -330,7 +332,7 @@ class ParticleFilterEstimator(LeafSystem):
             stayed = rng.random(self.N) < s.stay_share
             particles[stayed] -= disp[: self.D]
         if self._contact_gate > 0:
-            held = self.untouched(s, q6)
+            held = self.untouched(s, q6, view)
             particles[held] = s.particles[held]
         if self.D == 3:
             particles[:, 2] = (particles[:, 2] + np.pi) % (2 * np.pi) - np.pi
@@ -350,12 +352,12 @@ class ParticleFilterEstimator(LeafSystem):
         return bool(np.all(np.isfinite(s.q_prev))
                     and np.max(np.abs(np.asarray(q6, float) - s.q_prev)) <= self._still_threshold)
 
-    def untouched(self, s: PFState, q6) -> np.ndarray:
+    def untouched(self, s: PFState, q6, view=None) -> np.ndarray:
         """(N,) bool: the particles that `estimator.motion_contact_gate_mm` holds in place at
         joints q6: those farther than the gate from every pad and finger link, when the mean
-        estimate is within it (no particle otherwise)."""
+        estimate is within it (no particle otherwise). `view` as `sensor_update`'s."""
         sensor, gate = self._sensor, self._contact_gate
-        view = sensor.hand_view(q6)
+        view = sensor.hand_view(q6) if view is None else view
         if not sensor.clearance(np.asarray(s.mean, float)[None, :2], view)[0] <= gate:
             return np.zeros(self.N, bool)
         return sensor.clearance(s.particles, view) > gate
@@ -364,8 +366,11 @@ class ParticleFilterEstimator(LeafSystem):
              duration: float | None = None) -> PFState:
         """One full filter update (motion + sensor + resampling); `duration` as `predict`'s."""
         rng = np.random.default_rng([self._cfg.seed, s.step + 1])
-        particles, disp, stayed = self.predict(s, q6, rng, displacement, duration)
-        out = self.sensor_update(s, q6, z_raw, rng, particles=particles, stayed=stayed)
+        q = np.asarray(q6, float)
+        view = self._sensor.hand_view(q) if np.all(np.isfinite(q)) else None  # built once
+        particles, disp, stayed = self.predict(s, q6, rng, displacement, duration, view)
+        out = self.sensor_update(s, q6, z_raw, rng, particles=particles, stayed=stayed,
+                                 view=view)
         return dc.replace(out, step=s.step + 1, last_displacement=disp)
 
     def fiducial_step(self, s: PFState, pose_true) -> PFState:

@@ -18,6 +18,7 @@ In simulation the object is put where no beam reaches it (`OUT_OF_REACH_XY`).
 from __future__ import annotations
 
 import dataclasses as dc
+import textwrap
 import time
 
 import numpy as np
@@ -287,9 +288,8 @@ def calibration_yaml(cal: ToFCalibration, header: str = "") -> str:
     lines = [f"# {line}" for line in header.splitlines()]
     lines += [f"# sensor {j + 1}: offset from {cal.used[j]} readings only (not calibrated if 0)"
               for j in cal.thin_sensors()]
-    lines += [f"# sensor {j + 1}: its readings vary between configurations more than an offset "
-              f"explains (lack-of-fit F = {cal.lack_of_fit_f[j]:.1f}): check the encoder zeros"
-              for j in cal.misfit_sensors()]
+    if cal.misfit_warning():
+        lines += ["# " + line for line in textwrap.wrap("Warning: " + cal.misfit_warning(), 96)]
     lines += ["estimator:",
               "  tof_offset_mm: [" + ", ".join(f"{v:.2f}" for v in cal.offset_mm) + "]",
               f"  cone_half_angle_deg: {cal.cone_half_angle_deg:.2f}"]

@@ -60,13 +60,8 @@ def calibrated_model(scenario: Scenario, simulated: Scenario, hardware: bool,
                             "estimator.cone_half_angle_deg from a calibration instead")
     if mode == "sweep":
         calibration = simulated_calibration(scenario, simulated, seed)
-        if calibration.misfit_sensors():
-            log.warning("calibration sweep: the readings of sensors %s vary between "
-                        "configurations more than an offset explains (lack-of-fit F %s): the "
-                        "simulated hand does not move as its model says",
-                        [j + 1 for j in calibration.misfit_sensors()],
-                        [round(calibration.lack_of_fit_f[j], 1)
-                         for j in calibration.misfit_sensors()])
+        if calibration.misfit_warning():
+            log.warning("calibration sweep: %s", calibration.misfit_warning())
         return calibration.apply(scenario)
     model = copy.deepcopy(scenario)
     e, t = model.estimator, simulated.tof
