@@ -13,8 +13,8 @@ from drake_hand.experiments.trial import run_trial
 from drake_hand.estimation import particle_filter as pfm
 log = []
 orig = pfm.ParticleFilterEstimator.predict
-def predict(self, s, q6, rng, displacement=None, duration=None):
-    out = orig(self, s, q6, rng, displacement, duration)
+def predict(self, s, q6, rng, displacement=None, duration=None, *view):
+    out = orig(self, s, q6, rng, displacement, duration, *view)
     log.append((int(s.step), float(s.mean[0]), float(out[1][0]), float(np.max(np.abs(np.asarray(q6) - s.q_prev))) if np.all(np.isfinite(s.q_prev)) else 0.0))
     return out
 pfm.ParticleFilterEstimator.predict = predict
