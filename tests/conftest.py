@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses as dc
+
 import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
@@ -21,6 +23,38 @@ def scenario():
     s.tof.glitch_probability = 0.0
     s.controller.rollout_processes = 1
     return s
+
+
+@pytest.fixture
+def noise_filter():
+    """A factory for the motion-noise options' tests: (field, value) -> (a 300-particle filter
+    of the default scenario with `estimator.<field>` = value, its initial state with the preset
+    grasp as the last joint reading, the preset grasp (6, rad))."""
+    from drake_hand.estimation.particle_filter import ParticleFilterEstimator
+    from drake_hand.hand.grasp import preset_grasp
+
+    def make(field, value):
+        s = load_scenario()
+        setattr(s.estimator, field, value)
+        s.estimator.num_particles = 300
+        est = ParticleFilterEstimator(s)
+        q = preset_grasp(s)
+        return est, dc.replace(est.initial_state(), q_prev=q.copy()), q
+    return make
+
+
+@pytest.fixture
+def still_spread(noise_filter):
+    """(field, value) -> the x spread (m) of the particles' moves over 100 motion updates with
+    the hand still and no expected displacement."""
+    def spread(field, value, updates=100):
+        est, state, q = noise_filter(field, value)
+        start = state.particles.copy()
+        for k in range(updates):
+            state = dc.replace(state, particles=est.predict(
+                state, q, np.random.default_rng(k), displacement=np.zeros(3))[0])
+        return float(np.std(state.particles[:, 0] - start[:, 0]))
+    return spread
 
 
 class StationHarness:

@@ -5,29 +5,19 @@ with the expected displacement and is the paper's from one noise step (0.8 mm pe
 
 from __future__ import annotations
 
-import dataclasses as dc
-
 import numpy as np
 import pytest
 
 from drake_hand.estimation.particle_filter import ParticleFilterEstimator
-from drake_hand.hand.grasp import preset_grasp
 from drake_hand.scenario import ScenarioError, load_scenario
 
-
-def _filter(floor):
-    s = load_scenario()
-    s.estimator.motion_noise_floor = floor
-    s.estimator.num_particles = 300
-    est = ParticleFilterEstimator(s)
-    q = preset_grasp(s)
-    return est, dc.replace(est.initial_state(), q_prev=q.copy()), q
+FIELD = "motion_noise_floor"
 
 
 @pytest.mark.parametrize("d_mm, share", [(0.0, 0.25), (0.4, 0.625), (0.8, 1.0), (3.0, 1.0)])
-def test_noise_grows_with_the_expected_displacement(d_mm, share):
-    est, state, q = _filter(0.25)
-    paper = _filter(1.0)[0]
+def test_noise_grows_with_the_expected_displacement(noise_filter, d_mm, share):
+    est, state, q = noise_filter(FIELD, 0.25)
+    paper = noise_filter(FIELD, 1.0)[0]
     # The displacement along a diagonal: its planar length is what counts.
     disp = np.array([d_mm * 0.6, d_mm * 0.8, 0.0]) * 1e-3
     assert est.noise_share(disp) == pytest.approx(share)
@@ -38,8 +28,8 @@ def test_noise_grows_with_the_expected_displacement(d_mm, share):
                                rtol=1e-9, atol=1e-15)
 
 
-def test_the_paper_noise_is_unchanged_to_the_bit():
-    est, state, q = _filter(1.0)
+def test_the_paper_noise_is_unchanged_to_the_bit(noise_filter):
+    est, state, q = noise_filter(FIELD, 1.0)
     s = load_scenario()
     s.estimator.num_particles = 300
     paper = ParticleFilterEstimator(s)
@@ -49,15 +39,8 @@ def test_the_paper_noise_is_unchanged_to_the_bit():
         paper.predict(state, q, np.random.default_rng(4), displacement=zero)[0])
 
 
-def test_a_still_object_cloud_spreads_at_the_floor_share():
-    spreads = []
-    for floor in (1.0, 0.25):
-        est, state, q = _filter(floor)
-        start = state.particles.copy()
-        for k in range(100):
-            state = dc.replace(state, particles=est.predict(
-                state, q, np.random.default_rng(k), displacement=np.zeros(3))[0])
-        spreads.append(np.std(state.particles[:, 0] - start[:, 0]))
+def test_a_still_object_cloud_spreads_at_the_floor_share(still_spread):
+    spreads = [still_spread(FIELD, floor) for floor in (1.0, 0.25)]
     assert spreads[0] == pytest.approx(0.0008 * 10, rel=0.15)  # sqrt(100) updates of 0.8 mm
     assert spreads[1] == pytest.approx(0.25 * spreads[0], rel=1e-9)
 

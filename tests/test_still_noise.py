@@ -10,23 +10,14 @@ import dataclasses as dc
 import numpy as np
 import pytest
 
-from drake_hand.estimation.particle_filter import ParticleFilterEstimator
-from drake_hand.hand.grasp import preset_grasp
 from drake_hand.scenario import ScenarioError, load_scenario
 
-
-def _filter(scale):
-    s = load_scenario()
-    s.estimator.still_noise_scale = scale
-    s.estimator.num_particles = 300
-    est = ParticleFilterEstimator(s)
-    q = preset_grasp(s)
-    return est, dc.replace(est.initial_state(), q_prev=q.copy()), q
+FIELD = "still_noise_scale"
 
 
-def test_noise_shrinks_only_while_the_hand_is_still():
-    est, state, q = _filter(0.1)
-    paper = _filter(1.0)[0]
+def test_noise_shrinks_only_while_the_hand_is_still(noise_filter):
+    est, state, q = noise_filter(FIELD, 0.1)
+    paper = noise_filter(FIELD, 1.0)[0]
     zero = np.zeros(3)
     still = est.predict(state, q, np.random.default_rng(4), displacement=zero)[0]
     free = paper.predict(state, q, np.random.default_rng(4), displacement=zero)[0]
@@ -43,15 +34,8 @@ def test_noise_shrinks_only_while_the_hand_is_still():
     assert not est.hand_still(fresh, q)
 
 
-def test_a_still_hand_lets_the_cloud_spread_a_tenth_as_fast():
-    spreads = []
-    for scale in (1.0, 0.1):
-        est, state, q = _filter(scale)
-        start = state.particles.copy()
-        for k in range(100):
-            state = dc.replace(state, particles=est.predict(
-                state, q, np.random.default_rng(k), displacement=np.zeros(3))[0])
-        spreads.append(np.std(state.particles[:, 0] - start[:, 0]))
+def test_a_still_hand_lets_the_cloud_spread_a_tenth_as_fast(still_spread):
+    spreads = [still_spread(FIELD, scale) for scale in (1.0, 0.1)]
     assert spreads[0] == pytest.approx(0.0008 * 10, rel=0.15)  # sqrt(100) updates of 0.8 mm
     assert spreads[1] == pytest.approx(0.1 * spreads[0], rel=1e-9)
 
