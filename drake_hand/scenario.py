@@ -657,6 +657,11 @@ def _positive(name: str, value: float) -> None:
         raise ScenarioError(f"{name} = {value!r}: must be a positive number")
 
 
+def _unit_interval(name: str, value: float) -> None:
+    if not 0 <= value <= 1:
+        raise ScenarioError(f"{name} must be in [0, 1], got {value}")
+
+
 def _one_of(name: str, value: str, allowed: tuple[str, ...]) -> None:
     if value not in allowed:
         raise ScenarioError(f"{name} = {value!r}: must be one of {', '.join(allowed)}")
@@ -762,8 +767,7 @@ def validate(s: Scenario) -> None:
     _positive("tof.rate_hz", t.rate_hz)
     if t.noise_std_mm < 0:
         raise ScenarioError(f"tof.noise_std_mm must be >= 0, got {t.noise_std_mm}")
-    if not 0 <= t.glitch_probability <= 1:
-        raise ScenarioError(f"tof.glitch_probability must be in [0, 1], got {t.glitch_probability}")
+    _unit_interval("tof.glitch_probability", t.glitch_probability)
     if not 0 <= t.min_range_mm < t.max_range_mm <= 255:
         raise ScenarioError(
             f"tof.min_range_mm/max_range_mm must satisfy 0 <= min < max <= 255, "
@@ -788,12 +792,8 @@ def validate(s: Scenario) -> None:
     _one_of("estimator.motion_model", e.motion_model, ("replay", "controller"))
     _one_of("estimator.state", e.state, ("xy", "xytheta"))
     _one_of("estimator.motion_mixture", e.motion_mixture, ("none", "fixed", "adaptive"))
-    if not 0.0 <= e.still_noise_scale <= 1.0:
-        raise ScenarioError(f"estimator.still_noise_scale must be in [0, 1], got "
-                            f"{e.still_noise_scale}")
-    if not 0.0 <= e.motion_noise_floor <= 1.0:
-        raise ScenarioError(f"estimator.motion_noise_floor must be in [0, 1], got "
-                            f"{e.motion_noise_floor}")
+    _unit_interval("estimator.still_noise_scale", e.still_noise_scale)
+    _unit_interval("estimator.motion_noise_floor", e.motion_noise_floor)
     if not 0.0 <= e.motion_contact_gate_mm <= MAX_CONTACT_GATE_MM:
         raise ScenarioError(f"estimator.motion_contact_gate_mm must be in [0, "
                             f"{MAX_CONTACT_GATE_MM:g}] (mm), got {e.motion_contact_gate_mm}")

@@ -38,6 +38,8 @@ def main(dirs) -> None:
         for path in sorted(glob.glob(f"{d}/trials/proximity_*.json")):
             trial = json.load(open(path))
             world = trial["world"]
+            sensings = (("realistic", world_sensing(nominal, world)),
+                        ("nominal", world_sensing(nominal, world, only_nominal=True)))
             for k, (t, q6, xy, _) in enumerate(still_grasps(trial)):
                 seed = trial["seed"] * 100 + k
                 row = {}
@@ -45,9 +47,7 @@ def main(dirs) -> None:
                     model = copy.deepcopy(nominal)
                     model.object.initial_xy = list(trial["series"]["true_xy"][0])
                     model.estimator.sigma_mm = sigma
-                    for w, sensing in (("realistic", world_sensing(nominal, world)),
-                                       ("nominal", world_sensing(nominal, world,
-                                                                 only_nominal=True))):
+                    for w, sensing in sensings:
                         row[(w, sigma)] = float(np.mean([filter_error_mm(
                             model, sensing, q6, xy, np.asarray(xy) + off, seed)
                             for off in START_OFFSETS_M]))

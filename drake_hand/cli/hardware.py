@@ -373,8 +373,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             typer.echo(f"warning: sensor {j + 1}'s offset rests on {cal.used[j]} usable readings "
                        f"(a dead sensor, or its beam saw nothing in range during the sweep; "
                        f"{'kept at 0' if cal.used[j] == 0 else 'unreliable'})", err=True)
-        if cal.misfit_warning():
-            typer.echo(f"warning: {cal.misfit_warning()} (on the hand: the hardware config's "
+        if misfit := cal.misfit_warning():
+            typer.echo(f"warning: {misfit} (on the hand: the hardware config's "
                        "encoder_zero_offsets)", err=True)
         if run.truth is not None:
             typer.echo(f"against the simulated sensors: offsets {summary['offset_error_mm_rms']:.2f}"

@@ -288,8 +288,8 @@ def calibration_yaml(cal: ToFCalibration, header: str = "") -> str:
     lines = [f"# {line}" for line in header.splitlines()]
     lines += [f"# sensor {j + 1}: offset from {cal.used[j]} readings only (not calibrated if 0)"
               for j in cal.thin_sensors()]
-    if cal.misfit_warning():
-        lines += ["# " + line for line in textwrap.wrap("Warning: " + cal.misfit_warning(), 96)]
+    if misfit := cal.misfit_warning():
+        lines += ["# " + line for line in textwrap.wrap("Warning: " + misfit, 96)]
     lines += ["estimator:",
               "  tof_offset_mm: [" + ", ".join(f"{v:.2f}" for v in cal.offset_mm) + "]",
               f"  cone_half_angle_deg: {cal.cone_half_angle_deg:.2f}"]

@@ -60,8 +60,8 @@ def calibrated_model(scenario: Scenario, simulated: Scenario, hardware: bool,
                             "estimator.cone_half_angle_deg from a calibration instead")
     if mode == "sweep":
         calibration = simulated_calibration(scenario, simulated, seed)
-        if calibration.misfit_warning():
-            log.warning("calibration sweep: %s", calibration.misfit_warning())
+        if misfit := calibration.misfit_warning():
+            log.warning("calibration sweep: %s", misfit)
         return calibration.apply(scenario)
     model = copy.deepcopy(scenario)
     e, t = model.estimator, simulated.tof
