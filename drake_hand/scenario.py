@@ -227,6 +227,14 @@ class EstimatorConfig:
     # expected displacement's planar length and s motion_noise_std's x entry (m per update).
     # A still object's estimate then diffuses at the floor's share. 1: the paper's.
     motion_noise_floor: float = 1.0
+    # Beyond the paper, a bound on how far the motion noise alone widens the cloud (mm, the
+    # weighted standard deviation along x and along y): after the displacement and the noise,
+    # the particles are drawn toward their weighted mean until the spread is at most the larger
+    # of the cap and the spread before the update (a kernel shrinkage, as Liu and West's, 2001,
+    # that keeps the mean). The readings still narrow or widen the cloud and move its mean. A
+    # still object where no beam sees it then keeps a cloud of the cap's width instead of one
+    # that grows with the square root of time. 0: no bound (the paper's).
+    motion_spread_cap_mm: float = 0.0
     resample_ess_fraction: float = 0.5
     reject_penetrating: bool = True
     fiducial_noise_std: float = 0.0005
@@ -682,6 +690,7 @@ POSITIVE_SUFFIXES = ("_hz", "time_step", "_period", "_duration", "timeout", "tim
                      "horizon_step", "_max_mm")
 #: Fields that must be >= 0 (standard deviations, probabilities, margins, damping gains).
 NON_NEGATIVE_FIELDS = ("kd", "noise_std_mm", "motion_noise_std", "fiducial_noise_std",
+                       "motion_spread_cap_mm",
                        "glitch_probability", "slack_margin", "profile_velocity", "stall_decisions",
                        "min_range_mm", "cone_half_angle_deg", "mu_table",
                        "mu_fingertip", "seed")

@@ -15,7 +15,8 @@ State x = (x, y) of the object's axis in W [m] (`estimator.state: xy`, the paper
    (`estimator.motion_contact_gate_mm`) the particles that no finger touches take neither the
    displacement nor the noise while the mean estimate is touched (`untouched`); or
    (`estimator.still_noise_scale`) the noise shrinks at updates where no joint moved; or
-   (`estimator.motion_noise_floor`) it grows with the expected displacement from a floor.
+   (`estimator.motion_noise_floor`) it grows with the expected displacement from a floor; or
+   (`estimator.motion_spread_cap_mm`) the noise widens the cloud at most to a cap (`capped_spread`).
 2. sensor model (exactly the paper's, `pf_core.beam_log_likelihood`): z*_ij from the hand's
    forward kinematics at the MEASURED joints (a private hand + table plant), the object's shape
    cast at every particle pose (one vectorized call, particles x beams) with the one ray caster
@@ -167,6 +168,7 @@ class ParticleFilterEstimator(LeafSystem):
         self._still_noise_scale = float(cfg.still_noise_scale)
         self._still_threshold = joints_still_threshold(scenario)
         self._noise_floor = float(cfg.motion_noise_floor)
+        self._spread_cap = float(cfg.motion_spread_cap_mm) * 1e-3  # m
         self._motion = motion_model
         if self._motion is None and self.mode != "fiducial":
             self._motion = ObjectMotionModel(scenario)
@@ -308,8 +310,9 @@ class ParticleFilterEstimator(LeafSystem):
         applies to all. With `estimator.motion_contact_gate_mm` > 0, the particles `untouched`
         returns keep their place (neither displacement nor noise); with
         `estimator.still_noise_scale` below 1 the noise is scaled by it when the hand is still
-        (`hand_still`); with `estimator.motion_noise_floor` below 1 by `noise_share`. `view`
-        as `sensor_update`'s."""
+        (`hand_still`); with `estimator.motion_noise_floor` below 1 by `noise_share`; with
+        `estimator.motion_spread_cap_mm` > 0 the moved cloud is drawn toward its mean by
+        `capped_spread`. `view` as `sensor_update`'s."""
         q6 = np.asarray(q6, float)
         if displacement is None:
             if self._motion is not None and np.all(np.isfinite(s.q_prev)):
@@ -327,6 +330,8 @@ class ParticleFilterEstimator(LeafSystem):
         if self._noise_floor != 1.0:
             std = std * self.noise_share(disp)
         particles = s.particles + disp[: self.D] + rng.normal(size=s.particles.shape) * std
+        if self._spread_cap > 0:
+            particles = self.capped_spread(s, particles)
         stayed = None
         if self._mixture != "none" and np.any(disp != 0.0):
             stayed = rng.random(self.N) < s.stay_share
@@ -345,6 +350,24 @@ class ParticleFilterEstimator(LeafSystem):
         d, s = float(np.hypot(displacement[0], displacement[1])), self._cfg.motion_noise_std[0]
         ramp = min(1.0, d / s) if s > 0 else 1.0
         return self._noise_floor + (1.0 - self._noise_floor) * ramp
+
+    def capped_spread(self, s: PFState, moved) -> np.ndarray:
+        """`moved` (N, D: `s.particles` plus displacement and noise) drawn toward its weighted
+        mean (the weights of `s`) along x and along y, so that the weighted variance is at most
+        the larger of the cap's square and the variance before the move
+        (`estimator.motion_spread_cap_mm`): the noise alone widens the cloud up to the cap, and
+        a cloud the readings left wider only keeps its width. The mean and the angle are
+        kept."""
+        w = np.exp(s.log_w - np.max(s.log_w))
+        w /= w.sum()
+        before = w @ (s.particles - w @ s.particles) ** 2
+        mean = w @ moved
+        var = w @ (moved - mean) ** 2
+        limit = np.maximum(before[:2], self._spread_cap ** 2)
+        scale = np.sqrt(np.minimum(1.0, limit / np.maximum(var[:2], 1e-300)))
+        out = moved.copy()
+        out[:, :2] = mean[:2] + (moved[:, :2] - mean[:2]) * scale
+        return out
 
     def hand_still(self, s: PFState, q6) -> bool:
         """No finger joint moved by more than the encoders' still threshold since the last
