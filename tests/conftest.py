@@ -44,6 +44,24 @@ def noise_filter():
 
 
 @pytest.fixture
+def assert_paper_motion(noise_filter):
+    """(field, value) -> asserts that a filter with `estimator.<field>` = value moves the
+    particles exactly as a filter whose field was never set (the paper's), to the bit."""
+    from drake_hand.estimation.particle_filter import ParticleFilterEstimator
+
+    def check(field, value):
+        est, state, q = noise_filter(field, value)
+        s = load_scenario()
+        s.estimator.num_particles = 300
+        paper = ParticleFilterEstimator(s)
+        zero = np.zeros(3)
+        np.testing.assert_array_equal(
+            est.predict(state, q, np.random.default_rng(4), displacement=zero)[0],
+            paper.predict(state, q, np.random.default_rng(4), displacement=zero)[0])
+    return check
+
+
+@pytest.fixture
 def still_spread(noise_filter):
     """(field, value) -> the x spread (m) of the particles' moves over 100 motion updates with
     the hand still and no expected displacement."""

@@ -8,7 +8,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drake_hand.estimation.particle_filter import ParticleFilterEstimator
 from drake_hand.scenario import ScenarioError, load_scenario
 
 FIELD = "motion_noise_floor"
@@ -28,15 +27,8 @@ def test_noise_grows_with_the_expected_displacement(noise_filter, d_mm, share):
                                rtol=1e-9, atol=1e-15)
 
 
-def test_the_paper_noise_is_unchanged_to_the_bit(noise_filter):
-    est, state, q = noise_filter(FIELD, 1.0)
-    s = load_scenario()
-    s.estimator.num_particles = 300
-    paper = ParticleFilterEstimator(s)
-    zero = np.zeros(3)
-    np.testing.assert_array_equal(
-        est.predict(state, q, np.random.default_rng(4), displacement=zero)[0],
-        paper.predict(state, q, np.random.default_rng(4), displacement=zero)[0])
+def test_the_paper_noise_is_unchanged_to_the_bit(assert_paper_motion):
+    assert_paper_motion(FIELD, 1.0)
 
 
 def test_a_still_object_cloud_spreads_at_the_floor_share(still_spread):

@@ -64,16 +64,8 @@ def test_the_cap_keeps_the_weighted_mean_and_the_angle(noise_filter):
     np.testing.assert_allclose(np.sqrt(w @ (out - w @ out)[:, :2] ** 2), 0.002, rtol=1e-9)
 
 
-def test_no_cap_is_the_paper_filter_to_the_bit(noise_filter):
-    est, state, q = noise_filter(FIELD, 0.0)
-    s = load_scenario()
-    s.estimator.num_particles = 300
-    from drake_hand.estimation.particle_filter import ParticleFilterEstimator
-    paper = ParticleFilterEstimator(s)
-    zero = np.zeros(3)
-    np.testing.assert_array_equal(
-        est.predict(state, q, np.random.default_rng(4), displacement=zero)[0],
-        paper.predict(state, q, np.random.default_rng(4), displacement=zero)[0])
+def test_no_cap_is_the_paper_filter_to_the_bit(assert_paper_motion):
+    assert_paper_motion(FIELD, 0.0)
 
 
 def test_a_negative_cap_is_rejected():

@@ -27,8 +27,8 @@ solve, the contact problem, the Newton iterations and their allocations), the Py
 about a tenth. The plant keeps only its contact geometry (the visuals were posed at every
 step) and its two idle spools are locked (no tendons in this plant): the first leaves the
 displacements unchanged to the bit, the second changes them only by rounding. Coarser steps or
-a single rollout would change them outright, so neither is done (the measured options: README,
-"What falls short").
+a single rollout would change them outright, so neither is done (the measured options:
+docs/results/README.md, "What falls short").
 """
 
 from __future__ import annotations
