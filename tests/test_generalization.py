@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drake_hand.experiments.failures import failure_cause, failure_counts
+from drake_hand.experiments.failures import failure_cause, failure_counts, outcome_texts
 from drake_hand.experiments.generalization import (
     GeneralizationRanges, draw_task, load_ranges, make_generalization_jobs)
 from drake_hand.experiments.seeds import parse_seeds
@@ -104,3 +104,14 @@ def test_failure_causes_from_the_series():
     counts = failure_counts([_trial("tactile", False, 20.0, 0.5),
                              _trial("tactile", True, 1.0, 5.0)])
     assert counts["tactile"]["estimate_lost"] == 1 and counts["tactile"]["success"] == 1
+
+
+def test_outcomes_count_lost_estimates_that_still_reached_the_goal():
+    won_lost = dict(_trial("proximity", True, 1.0, 5.0), estimate_lost=True)
+    failed_lost = dict(_trial("proximity", False, 20.0, 0.5), estimate_lost=True)
+    clean = dict(_trial("proximity", True, 1.0, 5.0), estimate_lost=False)
+    texts = outcome_texts([won_lost, failed_lost, clean, _trial("tactile", True, 1.0, 5.0)])
+    # the causes alone call the first a success: the flag is what tells
+    assert texts["proximity"] == ("success 2, estimate_lost 1; estimate lost in 2 of 3 "
+                                  "(1 of them reached the goal)")
+    assert texts["tactile"] == "success 1"

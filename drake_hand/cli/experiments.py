@@ -353,8 +353,8 @@ def _run_and_report(jobs, scenario, seed_set, modes, out, workers, cluster, dura
         typer.echo(summary["table_by_shape_markdown"])
     for line in summary["tests"]:
         typer.echo(line)
-    for mode, row in summary["failure_causes"].items():
-        typer.echo(f"{mode} outcomes: " + ", ".join(f"{c} {n}" for c, n in row.items() if n))
+    for mode, text in summary["outcomes"].items():
+        typer.echo(f"{mode} outcomes: {text}")
     typer.echo(f"wrote {out / 'index.html'}")
     if raised:
         typer.echo(f"error: {len(raised)} of {len(raised) + len(jobs)} trials raised; the report "

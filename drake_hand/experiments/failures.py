@@ -12,6 +12,10 @@
 - `controller_other`: a good estimate and a moving object at the end (a slow approach that
   ran out of time, or a trial cut short by `--duration`).
 Fiducial trials (ground truth plus noise) are never `estimate_lost`.
+
+Apart from the cause, a trial's own `estimate_lost` flag (metrics.py: error above 10 mm for more
+than 2 s at any time) also counts the trials that lost their estimate and still reached the goal,
+which no failure cause shows: `outcome_texts` reports both.
 """
 
 from __future__ import annotations
@@ -57,4 +61,33 @@ def failure_counts(results, group_key: str = "sensing") -> dict:
     for r in results:
         row = out.setdefault(r[group_key], {c: 0 for c in CAUSES})
         row[failure_cause(r)] += 1
+    return out
+
+
+def lost_counts(results, group_key: str = "sensing") -> dict:
+    """{group: (trials whose `estimate_lost` flag is set, of them the successful ones)}."""
+    out: dict = {}
+    for r in results:
+        lost, won = out.get(r[group_key], (0, 0))
+        hit = bool(r.get("estimate_lost"))
+        out[r[group_key]] = (lost + hit, won + (hit and bool(r["success"])))
+    return out
+
+
+def outcome_texts(results, group_key: str = "sensing") -> dict:
+    """{group: its failure causes, and how many trials lost the estimate for a while and how
+    many of those still succeeded}, e.g. {"proximity": "success 29, controller_stalled 1;
+    estimate lost in 3 of 30 (3 of them reached the goal)"}."""
+    lost = lost_counts(results, group_key)
+    sizes: dict = {}
+    for r in results:
+        sizes[r[group_key]] = sizes.get(r[group_key], 0) + 1
+    out = {}
+    for group, row in failure_counts(results, group_key).items():
+        text = ", ".join(f"{c} {n}" for c, n in row.items() if n)
+        n_lost, n_won = lost[group]
+        if n_lost:
+            text += f"; estimate lost in {n_lost} of {sizes[group]}"
+            text += f" ({n_won} of them reached the goal)" if n_won else ""
+        out[group] = text
     return out

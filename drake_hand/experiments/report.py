@@ -310,10 +310,8 @@ def write_index(out_dir: Path, summary: dict, figures, replays: dict, trial_file
                   "</td>" for m in METRICS) + "</tr>"
         for mode, row in modes.items())
     tests = "".join(f"<li>{esc(line)}</li>" for line in tests_text(summary["comparisons"]))
-    tests += "".join(
-        f"<li>{esc(mode)} outcomes: "
-        + esc(", ".join(f"{c} {n}" for c, n in row.items() if n)) + "</li>"
-        for mode, row in (summary.get("failure_causes") or {}).items())
+    tests += "".join(f"<li>{esc(mode)} outcomes: {esc(text)}</li>"
+                     for mode, text in (summary.get("outcomes") or {}).items())
     figs = "".join(f'<p><img src="{esc(Path(p).name)}" style="max-width:100%"></p>'
                    for p in figures)
     reps = "".join(f'<li><a href="{esc(Path(p).relative_to(out_dir).as_posix())}">'
@@ -364,7 +362,7 @@ def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, ba
     if goal_xy is not None:
         results = [r if "goal_xy" in r else dict(r, goal_xy=list(goal_xy)) for r in results]
 
-    from drake_hand.experiments.failures import failure_counts
+    from drake_hand.experiments.failures import failure_counts, outcome_texts
     from drake_hand.experiments.machine import machine_info
 
     out_dir = Path(out_dir)
@@ -386,8 +384,8 @@ def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, ba
     (out_dir / "table.md").write_text(md)
     (out_dir / "table.csv").write_text(results_csv(results))
     test_lines = tests_text(comparisons)
-    failure_lines = [f"{mode}: " + ", ".join(f"{c} {n}" for c, n in row.items() if n)
-                     for mode, row in failures.items()]
+    outcomes = outcome_texts(results)
+    failure_lines = [f"{mode}: {text}" for mode, text in outcomes.items()]
     (out_dir / "tests.md").write_text(
         "".join(f"- {line}\n" for line in test_lines)
         + "\nOutcomes (experiments/failures.py):\n\n"
@@ -400,7 +398,7 @@ def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, ba
         "seed_set": seed_set.name, "seeds": list(seed_set.seeds),
         "seed_set_description": seed_set.describe(),
         "modes": summarize_modes(results), "comparisons": comparisons,
-        "failure_causes": failures,
+        "failure_causes": failures, "outcomes": outcomes,
         "by_shape": summarize_modes(shapes) if shapes else None,
         "table_markdown": table, "table_by_shape_markdown": shape_table, "tests": test_lines,
         "mann_whitney_u": comparisons.get("proximity_vs_tactile", {}),
