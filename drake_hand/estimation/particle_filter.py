@@ -16,7 +16,8 @@ State x = (x, y) of the object's axis in W [m] (`estimator.state: xy`, the paper
    displacement nor the noise while the mean estimate is touched (`untouched`); or
    (`estimator.still_noise_scale`) the noise shrinks at updates where no joint moved; or
    (`estimator.motion_noise_floor`) it grows with the expected displacement from a floor; or
-   (`estimator.motion_spread_cap_mm`) the noise widens the cloud at most to a cap (`capped_spread`).
+   (`estimator.motion_spread_cap_mm`) the noise widens the cloud at most to a cap
+   (`capped_spread`).
 2. sensor model (exactly the paper's, `pf_core.beam_log_likelihood`): z*_ij from the hand's
    forward kinematics at the MEASURED joints (a private hand + table plant), the object's shape
    cast at every particle pose (one vectorized call, particles x beams) with the one ray caster
