@@ -746,26 +746,19 @@ def validate(s: Scenario) -> None:
         _positive("object.shape(Cylinder).height", shape.height)
     if isinstance(shape, Capsule):
         _positive("object.shape(Capsule).length", shape.length)
-    _positive("object.mass", s.object.mass)
     _length("object.initial_xy", s.object.initial_xy, 2)
     _length("object.goal_xy", s.object.goal_xy, 2)
     _positive("object.mu_table", s.object.mu_table)
     _positive("object.mu_fingertip", s.object.mu_fingertip)
-    _positive("plant.time_step", s.plant.time_step)
-    _positive("plant.brake_update_period", s.plant.brake_update_period)
     _one_of("plant.discrete_contact_approximation", s.plant.discrete_contact_approximation,
             ("sap", "similar", "lagged"))
     _length("tendon.moment_arms", s.tendon.moment_arms, 3)
-    for i, r in enumerate(s.tendon.moment_arms):
-        _positive(f"tendon.moment_arms[{i}]", r)
-    _positive("tendon.spool_radius", s.tendon.spool_radius)
     try:
         s.servo.validate("servo")
     except ConfigError as e:
         raise ScenarioError(str(e)) from None
     if not 1 <= s.encoders.bits <= 16:
         raise ScenarioError(f"encoders.bits = {s.encoders.bits!r}: must be in 1..16")
-    _positive("encoders.rate_hz", s.encoders.rate_hz)
     if s.encoders.offset_deg:
         _length("encoders.offset_deg", s.encoders.offset_deg, 6)
         if not all(math.isfinite(v) and abs(v) <= MAX_ENCODER_OFFSET_DEG
@@ -773,9 +766,6 @@ def validate(s: Scenario) -> None:
             raise ScenarioError(f"encoders.offset_deg values must be finite and within "
                                 f"+-{MAX_ENCODER_OFFSET_DEG:g} deg, got {s.encoders.offset_deg}")
     t = s.tof
-    _positive("tof.rate_hz", t.rate_hz)
-    if t.noise_std_mm < 0:
-        raise ScenarioError(f"tof.noise_std_mm must be >= 0, got {t.noise_std_mm}")
     _unit_interval("tof.glitch_probability", t.glitch_probability)
     if not 0 <= t.min_range_mm < t.max_range_mm <= 255:
         raise ScenarioError(
