@@ -61,17 +61,29 @@ def assert_paper_motion(noise_filter):
     return check
 
 
+def _still_updates(est, state, q, updates=100):
+    for k in range(updates):
+        state = dc.replace(state, particles=est.predict(
+            state, q, np.random.default_rng(k), displacement=np.zeros(3))[0])
+    return state
+
+
+@pytest.fixture
+def still_updates():
+    """(est, state, q, updates=100) -> `state` after that many motion updates of `est` with the
+    hand still at q and no expected displacement (update k draws its noise from
+    default_rng(k))."""
+    return _still_updates
+
+
 @pytest.fixture
 def still_spread(noise_filter):
     """(field, value) -> the x spread (m) of the particles' moves over 100 motion updates with
     the hand still and no expected displacement."""
     def spread(field, value, updates=100):
         est, state, q = noise_filter(field, value)
-        start = state.particles.copy()
-        for k in range(updates):
-            state = dc.replace(state, particles=est.predict(
-                state, q, np.random.default_rng(k), displacement=np.zeros(3))[0])
-        return float(np.std(state.particles[:, 0] - start[:, 0]))
+        moved = _still_updates(est, state, q, updates)
+        return float(np.std(moved.particles[:, 0] - state.particles[:, 0]))
     return spread
 
 

@@ -1,7 +1,7 @@
-"""The motion noise's spread cap (estimator.motion_spread_cap_mm, issue 14): the particles are
-drawn toward their weighted mean before the noise, so that the noise alone widens a cloud at
-most to the cap and leaves a wider one as wide as it was; the mean is kept, and 0 is the
-paper's filter to the bit."""
+"""The motion noise's spread cap (estimator.motion_spread_cap_mm, issue 14): after the
+displacement and the noise the particles are drawn toward their weighted mean, so that the noise
+alone widens a cloud at most to the cap and leaves a wider one as wide as it was; the mean is
+kept, and 0 is the paper's filter to the bit."""
 
 from __future__ import annotations
 
@@ -10,27 +10,26 @@ import dataclasses as dc
 import numpy as np
 import pytest
 
+from drake_hand.estimation.particle_filter import ParticleFilterEstimator
 from drake_hand.scenario import ScenarioError, load_scenario
 
 FIELD = "motion_spread_cap_mm"
 
 
-def _spread_after(est, state, q, start_std_m, updates=100):
+def _spread_after(still_updates, est, state, q, start_std_m, updates=100):
     """(x spread, y spread, x mean) (m) of a cloud of `start_std_m` about the state's mean
     after `updates` motion updates with no expected displacement."""
     rng = np.random.default_rng(11)
     centre = state.particles.mean(axis=0)
     state = dc.replace(state, particles=centre + rng.normal(size=state.particles.shape)
                        * start_std_m)
-    for k in range(updates):
-        state = dc.replace(state, particles=est.predict(
-            state, q, np.random.default_rng(k), displacement=np.zeros(3))[0])
+    state = still_updates(est, state, q, updates)
     return (*state.particles.std(axis=0), state.particles[:, 0].mean() - centre[0])
 
 
-def test_a_narrow_still_cloud_grows_to_the_cap_and_stops(noise_filter):
-    capped = _spread_after(*noise_filter(FIELD, 2.0), start_std_m=0.0005)
-    paper = _spread_after(*noise_filter(FIELD, 0.0), start_std_m=0.0005)
+def test_a_narrow_still_cloud_grows_to_the_cap_and_stops(noise_filter, still_updates):
+    capped = _spread_after(still_updates, *noise_filter(FIELD, 2.0), start_std_m=0.0005)
+    paper = _spread_after(still_updates, *noise_filter(FIELD, 0.0), start_std_m=0.0005)
     # 100 updates of 0.8 mm: the paper's cloud grows to about sqrt(0.5**2 + 100 * 0.8**2) mm.
     assert paper[0] == pytest.approx(np.hypot(0.0005, 0.008), rel=0.15)
     for spread in capped[:2]:
@@ -39,18 +38,17 @@ def test_a_narrow_still_cloud_grows_to_the_cap_and_stops(noise_filter):
     assert abs(capped[2]) < 0.0015
 
 
-def test_a_cloud_wider_than_the_cap_keeps_its_spread(noise_filter):
-    capped = _spread_after(*noise_filter(FIELD, 2.0), start_std_m=0.005)
+def test_a_cloud_wider_than_the_cap_keeps_its_spread(noise_filter, still_updates):
+    capped = _spread_after(still_updates, *noise_filter(FIELD, 2.0), start_std_m=0.005)
     for spread in capped[:2]:
         assert spread == pytest.approx(0.005, rel=0.1)
 
 
-def test_the_cap_keeps_the_weighted_mean_and_the_angle(noise_filter):
+def test_the_cap_keeps_the_weighted_mean_and_the_angle():
     s = load_scenario()
     s.estimator.state = "xytheta"
     s.estimator.motion_spread_cap_mm = 2.0
     s.estimator.num_particles = 300
-    from drake_hand.estimation.particle_filter import ParticleFilterEstimator
     est = ParticleFilterEstimator(s)
     rng = np.random.default_rng(3)
     state = est.initial_state()

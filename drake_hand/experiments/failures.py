@@ -74,20 +74,18 @@ def lost_counts(results, group_key: str = "sensing") -> dict:
     return out
 
 
-def outcome_texts(results, group_key: str = "sensing") -> dict:
+def outcome_texts(results, group_key: str = "sensing", counts: dict | None = None) -> dict:
     """{group: its failure causes, and how many trials lost the estimate for a while and how
     many of those still succeeded}, e.g. {"proximity": "success 29, controller_stalled 1;
-    estimate lost in 3 of 30 (3 of them reached the goal)"}."""
+    estimate lost in 3 of 30 (3 of them reached the goal)"}. `counts`: the results'
+    `failure_counts`, when the caller has them."""
     lost = lost_counts(results, group_key)
-    sizes: dict = {}
-    for r in results:
-        sizes[r[group_key]] = sizes.get(r[group_key], 0) + 1
     out = {}
-    for group, row in failure_counts(results, group_key).items():
+    for group, row in (counts or failure_counts(results, group_key)).items():
         text = ", ".join(f"{c} {n}" for c, n in row.items() if n)
         n_lost, n_won = lost[group]
         if n_lost:
-            text += f"; estimate lost in {n_lost} of {sizes[group]}"
+            text += f"; estimate lost in {n_lost} of {sum(row.values())}"
             text += f" ({n_won} of them reached the goal)" if n_won else ""
         out[group] = text
     return out

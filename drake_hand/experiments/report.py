@@ -384,7 +384,7 @@ def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, ba
     (out_dir / "table.md").write_text(md)
     (out_dir / "table.csv").write_text(results_csv(results))
     test_lines = tests_text(comparisons)
-    outcomes = outcome_texts(results)
+    outcomes = outcome_texts(results, counts=failures)
     failure_lines = [f"{mode}: {text}" for mode, text in outcomes.items()]
     (out_dir / "tests.md").write_text(
         "".join(f"- {line}\n" for line in test_lines)
