@@ -118,8 +118,8 @@ MAX_ENCODER_OFFSET_DEG = 10.0
 # The largest mounting error a scenario may give a ToF sensor (deg; tof.mount_error_deg,
 # world.tof_mount_error_deg): beyond it a beam no longer points where its module's design says.
 MAX_MOUNT_ERROR_DEG = 20.0
-# The largest contact gate (mm; estimator.motion_contact_gate_mm): beyond it every particle of
-# a held object counts as touched and the gate does nothing.
+# The largest contact gate (mm; estimator.motion_contact_gate_mm, estimator.still_contact_mm):
+# beyond it every particle of a held object counts as touched and the gate does nothing.
 MAX_CONTACT_GATE_MM = 50.0
 
 
@@ -235,6 +235,14 @@ class EstimatorConfig:
     # still object where no beam sees it then keeps a cloud of the cap's width instead of one
     # that grows with the square root of time. 0: no bound (the paper's).
     motion_spread_cap_mm: float = 0.0
+    # Beyond the paper, "a finger that did not move keeps touching the object it touched": a
+    # finger touches the estimate when the mean's footprint is within this gate (mm) of the
+    # finger's pad or links, a flag set at every update at which one of the finger's joints
+    # moved (by more than 1.5 encoder counts) and kept while none does. At an update at which
+    # no joint of either finger moved, particles farther than the gate from a touching finger
+    # get zero weight, as penetrating ones do (unless that would leave none). 0: no such check
+    # (the paper's).
+    still_contact_mm: float = 0.0
     resample_ess_fraction: float = 0.5
     reject_penetrating: bool = True
     fiducial_noise_std: float = 0.0005
@@ -690,7 +698,7 @@ POSITIVE_SUFFIXES = ("_hz", "time_step", "_period", "_duration", "timeout", "tim
                      "horizon_step", "_max_mm")
 #: Fields that must be >= 0 (standard deviations, probabilities, margins, damping gains).
 NON_NEGATIVE_FIELDS = ("kd", "noise_std_mm", "motion_noise_std", "fiducial_noise_std",
-                       "motion_spread_cap_mm",
+                       "motion_spread_cap_mm", "still_contact_mm",
                        "glitch_probability", "slack_margin", "profile_velocity", "stall_decisions",
                        "min_range_mm", "cone_half_angle_deg", "mu_table",
                        "mu_fingertip", "seed")
@@ -793,9 +801,10 @@ def validate(s: Scenario) -> None:
     _one_of("estimator.motion_mixture", e.motion_mixture, ("none", "fixed", "adaptive"))
     _unit_interval("estimator.still_noise_scale", e.still_noise_scale)
     _unit_interval("estimator.motion_noise_floor", e.motion_noise_floor)
-    if not 0.0 <= e.motion_contact_gate_mm <= MAX_CONTACT_GATE_MM:
-        raise ScenarioError(f"estimator.motion_contact_gate_mm must be in [0, "
-                            f"{MAX_CONTACT_GATE_MM:g}] (mm), got {e.motion_contact_gate_mm}")
+    for name in ("motion_contact_gate_mm", "still_contact_mm"):
+        if not 0.0 <= getattr(e, name) <= MAX_CONTACT_GATE_MM:
+            raise ScenarioError(f"estimator.{name} must be in [0, {MAX_CONTACT_GATE_MM:g}] "
+                                f"(mm), got {getattr(e, name)}")
     _length("estimator.stay_share_bounds", e.stay_share_bounds, 2)
     lo, hi = e.stay_share_bounds
     if not 0 <= lo <= e.stay_share <= hi <= 1:

@@ -28,7 +28,9 @@ State x = (x, y) of the object's axis in W [m] (`estimator.state: xy`, the paper
    Bad readings (NaN, inf, < 0, > z_max) are skipped per beam and counted.
 3. particles whose footprint would penetrate a fingertip pad (circle of PAD_RADIUS about the
    module-arc centre) or a finger link (planar box) by more than PENETRATION_TOLERANCE get zero
-   weight (`reject_penetrating`).
+   weight (`reject_penetrating`). Beyond the paper (`estimator.still_contact_mm`), while no
+   joint moves, so do the particles that left a finger the estimate touched
+   (`off_contact`): a finger that did not move keeps touching the object.
 4. systematic resampling when ESS < resample_ess_fraction * N, optionally followed by a
    roughening jitter (the constructor's `roughening_std`, m; none by default: the motion noise
    of the next update spreads the copies).
@@ -115,6 +117,11 @@ class PFState:
     # and the updates skipped because their readings were those again.
     sample_time: float = float("nan")
     repeated_samples: int = 0
+    # estimator.still_contact_mm: whether each finger (left, right) touched the estimate at the
+    # last update at which one of its joints moved, and the particles zeroed for leaving a
+    # touching finger at the last update.
+    touching: tuple[bool, bool] = (False, False)
+    off_contact: int = 0
 
 
 class ParticleFilterEstimator(LeafSystem):
@@ -170,6 +177,7 @@ class ParticleFilterEstimator(LeafSystem):
         self._still_threshold = joints_still_threshold(scenario)
         self._noise_floor = float(cfg.motion_noise_floor)
         self._spread_cap = float(cfg.motion_spread_cap_mm) * 1e-3  # m
+        self._still_contact = float(cfg.still_contact_mm) * 1e-3  # m
         self._motion = motion_model
         if self._motion is None and self.mode != "fiducial":
             self._motion = ObjectMotionModel(scenario)
@@ -267,8 +275,17 @@ class ParticleFilterEstimator(LeafSystem):
         # re-initialise around the same wrong mean.
         pen = (self._sensor.penetrating(particles, view) if cfg.reject_penetrating
                else np.zeros(len(new_log_w), bool))
+        off = np.zeros(0, bool)
+        if self._still_contact > 0:
+            off = self.off_contact(s, q6, particles, view)
+            if off.any() and not np.all(pen | off):
+                pen = pen | off
+            else:
+                off = np.zeros(0, bool)
         n_pen, m = reject_and_max(new_log_w, pen)
         counters = dict(rejected=s.rejected + n_rej, penetrating=n_pen, q_prev=q6.copy())
+        if self._still_contact > 0:
+            counters["off_contact"] = int(off.sum())
         if not np.isfinite(m):
             log.warning("estimator: all particle weights vanished at step %d (%d penetrating); "
                         "re-initialising around the last estimate %s", s.step, n_pen,
@@ -280,6 +297,8 @@ class ParticleFilterEstimator(LeafSystem):
         w /= w.sum()
         ess = effective_sample_size(w)
         mean, cov = self._moments(particles, w)
+        if self._still_contact > 0:
+            counters["touching"] = self.touching_fingers(s, q6, mean, view)
         if stayed is not None:
             counters["stay_weight"] = float(w[stayed].sum())
             if self._mixture == "adaptive":
@@ -385,6 +404,31 @@ class ParticleFilterEstimator(LeafSystem):
         if not sensor.clearance(np.asarray(s.mean, float)[None, :2], view)[0] <= gate:
             return np.zeros(self.N, bool)
         return sensor.clearance(s.particles, view) > gate
+
+    def fingers_moved(self, s: PFState, q6) -> tuple[bool, bool]:
+        """Whether any joint of each finger (left, right) moved by more than the encoders'
+        still threshold since the last update (both True before the first)."""
+        if not np.all(np.isfinite(s.q_prev)):
+            return True, True
+        move = np.abs(np.asarray(q6, float) - s.q_prev).reshape(2, -1).max(axis=1)
+        return bool(move[0] > self._still_threshold), bool(move[1] > self._still_threshold)
+
+    def touching_fingers(self, s: PFState, q6, mean, view) -> tuple[bool, bool]:
+        """`PFState.touching` after an update to `mean` at joints q6: for a finger that moved
+        (`fingers_moved`), whether the mean's footprint is within `estimator.still_contact_mm`
+        of it; for one that did not, its flag in `s`."""
+        gap = self._sensor.finger_clearance(np.asarray(mean, float)[None, :2], view)[0]
+        return tuple(bool(gap[f] <= self._still_contact) if moved else bool(s.touching[f])
+                     for f, moved in enumerate(self.fingers_moved(s, q6)))
+
+    def off_contact(self, s: PFState, q6, particles, view) -> np.ndarray:
+        """(N,) bool: at an update at which no finger joint moved (`hand_still`), the
+        particles farther than `estimator.still_contact_mm` from a finger that touched the
+        estimate (`s.touching`); no particle otherwise."""
+        if not any(s.touching) or not self.hand_still(s, q6):
+            return np.zeros(len(particles), bool)
+        gap = self._sensor.finger_clearance(particles, view)
+        return np.any(gap[:, list(s.touching)] > self._still_contact, axis=1)
 
     def step(self, s: PFState, q6, z_raw, displacement=None,
              duration: float | None = None) -> PFState:

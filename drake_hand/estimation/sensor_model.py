@@ -24,7 +24,7 @@ from drake_hand.geometry.raycast import (NJIT, cast, nearest_box_cylinder_hits,
 from drake_hand.hand.kinematics import (PAD_RADIUS, FingertipKinematics, footprint_radius,
                                         planar_radius)
 from drake_hand.hand.models import object_half_height
-from drake_hand.hand.plant import make_hand_plant
+from drake_hand.hand.plant import SIDES, make_hand_plant
 from drake_hand.scenario import Scenario
 from drake_hand.sensing.beams import BeamGeometry, cast_beams, object_target
 from drake_hand.sensing.tof_system import NUM_BEAMS
@@ -100,6 +100,10 @@ class BeamSensorModel:
         self._finger_links = np.array(
             [int(self._beams.target_bodies[k]) in moved for k in self._link_idx], bool)
         self._finger_link_idx = self._link_idx[self._finger_links]
+        # Which finger (0 left, 1 right: the pad order) each of those links belongs to.
+        side = [plant.get_body(self._beams.target_bodies[k]).name().split("_")[0]
+                for k in self._finger_link_idx]
+        self._link_finger = np.array([SIDES.index(n) for n in side], int)
         # Hand-geometry casting: boxes and cylinders in one compiled loop, other kinds by `cast`
         # (the indices by kind are also what experiments/pf_reference.py casts with).
         kinds = np.array([t.kind for t in self._beams.targets])
@@ -247,6 +251,23 @@ class BeamSensorModel:
                           np.ascontiguousarray(particles[:, 1]), view.pad_centers,
                           self._reach + PAD_RADIUS, self._reach, view.target_rotations[k],
                           view.target_positions[k], self._link_half[self._finger_links])
+
+    def finger_clearance(self, particles, view: HandView) -> np.ndarray:
+        """(N, 2) [m]: `clearance` to each finger alone (column 0 the left finger's pad and
+        links, 1 the right's)."""
+        x = np.ascontiguousarray(particles[:, 0])
+        y = np.ascontiguousarray(particles[:, 1])
+        out = np.empty((len(x), 2))
+        k = self._finger_link_idx
+        half = self._link_half[self._finger_links]
+        for f in range(2):
+            mine = self._link_finger == f
+            out[:, f] = _clearance(x, y, np.ascontiguousarray(view.pad_centers[f:f + 1]),
+                                   self._reach + PAD_RADIUS, self._reach,
+                                   np.ascontiguousarray(view.target_rotations[k[mine]]),
+                                   np.ascontiguousarray(view.target_positions[k[mine]]),
+                                   np.ascontiguousarray(half[mine]))
+        return out
 
     def penetrating(self, particles, view: HandView) -> np.ndarray:
         """(N,) bool: the particle's footprint overlaps a pad or finger link (planar check)."""
