@@ -243,6 +243,10 @@ class EstimatorConfig:
     # get zero weight, as penetrating ones do (unless that would leave none). 0: no such check
     # (the paper's).
     still_contact_mm: float = 0.0
+    # The check above applies only once no joint has moved for this long (s): 0 from the first
+    # still update; longer leaves the pauses between a plan's actions, in which a pushed
+    # object may still slide on, to the motion model and the readings.
+    still_contact_after_s: float = 0.0
     resample_ess_fraction: float = 0.5
     reject_penetrating: bool = True
     fiducial_noise_std: float = 0.0005
@@ -698,7 +702,7 @@ POSITIVE_SUFFIXES = ("_hz", "time_step", "_period", "_duration", "timeout", "tim
                      "horizon_step", "_max_mm")
 #: Fields that must be >= 0 (standard deviations, probabilities, margins, damping gains).
 NON_NEGATIVE_FIELDS = ("kd", "noise_std_mm", "motion_noise_std", "fiducial_noise_std",
-                       "motion_spread_cap_mm", "still_contact_mm",
+                       "motion_spread_cap_mm", "still_contact_mm", "still_contact_after_s",
                        "glitch_probability", "slack_margin", "profile_velocity", "stall_decisions",
                        "min_range_mm", "cone_half_angle_deg", "mu_table",
                        "mu_fingertip", "seed")

@@ -18,12 +18,13 @@ from drake_hand.scenario import ScenarioError, load_scenario
 BLIND = np.full(8, np.nan)  # every reading invalid: the readings say nothing
 
 
-def _filter(gate_mm):
-    """A 300-particle filter with the gate, and the preset grasp with the right finger opened
-    by 0.4 rad at its base (the object then touches the left pad only, -2 mm deep, and is
-    54 mm from the right finger)."""
+def _filter(gate_mm, after_s=0.0):
+    """A 300-particle filter with the gate (and `still_contact_after_s`), and the preset grasp
+    with the right finger opened by 0.4 rad at its base (the object then touches the left pad
+    only, -2 mm deep, and is 54 mm from the right finger)."""
     s = load_scenario()
     s.estimator.still_contact_mm = gate_mm
+    s.estimator.still_contact_after_s = after_s
     s.estimator.num_particles = 300
     q = preset_grasp(s)
     q[3] -= 0.4
@@ -62,6 +63,19 @@ def test_without_the_check_the_estimate_diffuses_away_from_the_finger():
     assert state.touching == (False, False) and state.off_contact == 0
 
 
+def test_with_a_delay_the_check_waits_until_the_hand_has_been_still_that_long():
+    est, q = _filter(2.0, after_s=1.0)  # 30 updates at 30 Hz
+    first, early = _still_blind(est, q, updates=28)
+    assert early.still_updates == 28 and early.off_contact == 0
+    late = est.step(est.step(early, q, BLIND, displacement=np.zeros(3)), q, BLIND,
+                    displacement=np.zeros(3))
+    assert late.still_updates == 30 and late.off_contact > 0
+    _, state = _still_blind(est, q)
+    assert _mean_gaps(est, state, q)[0] <= 0.002
+    moved = est.step(state, q + 0.01, BLIND, displacement=np.zeros(3))
+    assert moved.still_updates == 0
+
+
 def test_a_finger_that_moves_sets_its_flag_again():
     est, q = _filter(2.0)
     first, _ = _still_blind(est, q, updates=0)
@@ -97,7 +111,8 @@ def test_no_gate_is_the_paper_filter_to_the_bit():
     np.testing.assert_array_equal(a.log_w, b.log_w)
 
 
-@pytest.mark.parametrize("value", [-1, 60])
-def test_a_gate_outside_its_range_is_rejected(value):
-    with pytest.raises(ScenarioError, match=rf"still_contact_mm.*{value}"):
-        load_scenario(data=f"estimator: {{still_contact_mm: {value}}}")
+@pytest.mark.parametrize("field, value", [("still_contact_mm", -1), ("still_contact_mm", 60),
+                                          ("still_contact_after_s", -1)])
+def test_a_value_outside_its_range_is_rejected(field, value):
+    with pytest.raises(ScenarioError, match=rf"{field}.*{value}"):
+        load_scenario(data=f"estimator: {{{field}: {value}}}")

@@ -30,7 +30,8 @@ State x = (x, y) of the object's axis in W [m] (`estimator.state: xy`, the paper
    module-arc centre) or a finger link (planar box) by more than PENETRATION_TOLERANCE get zero
    weight (`reject_penetrating`). Beyond the paper (`estimator.still_contact_mm`), while no
    joint moves, so do the particles that left a finger the estimate touched
-   (`off_contact`): a finger that did not move keeps touching the object.
+   (`off_contact`): a finger that did not move keeps touching the object
+   (`estimator.still_contact_after_s`: once the hand has been still that long).
 4. systematic resampling when ESS < resample_ess_fraction * N, optionally followed by a
    roughening jitter (the constructor's `roughening_std`, m; none by default: the motion noise
    of the next update spreads the copies).
@@ -119,9 +120,11 @@ class PFState:
     repeated_samples: int = 0
     # estimator.still_contact_mm: whether each finger (left, right) touched the estimate at the
     # last update at which one of its joints moved, and the particles zeroed for leaving a
-    # touching finger at the last update.
+    # touching finger at the last update, and the updates in a row, up to the last, at which
+    # no joint moved (`hand_still`).
     touching: tuple[bool, bool] = (False, False)
     off_contact: int = 0
+    still_updates: int = 0
 
 
 class ParticleFilterEstimator(LeafSystem):
@@ -178,6 +181,7 @@ class ParticleFilterEstimator(LeafSystem):
         self._noise_floor = float(cfg.motion_noise_floor)
         self._spread_cap = float(cfg.motion_spread_cap_mm) * 1e-3  # m
         self._still_contact = float(cfg.still_contact_mm) * 1e-3  # m
+        self._still_contact_after = float(cfg.still_contact_after_s)
         self._motion = motion_model
         if self._motion is None and self.mode != "fiducial":
             self._motion = ObjectMotionModel(scenario)
@@ -299,6 +303,7 @@ class ParticleFilterEstimator(LeafSystem):
         mean, cov = self._moments(particles, w)
         if self._still_contact > 0:
             counters["touching"] = self.touching_fingers(s, q6, mean, view)
+            counters["still_updates"] = s.still_updates + 1 if self.hand_still(s, q6) else 0
         if stayed is not None:
             counters["stay_weight"] = float(w[stayed].sum())
             if self._mixture == "adaptive":
@@ -422,10 +427,12 @@ class ParticleFilterEstimator(LeafSystem):
                      for f, moved in enumerate(self.fingers_moved(s, q6)))
 
     def off_contact(self, s: PFState, q6, particles, view) -> np.ndarray:
-        """(N,) bool: at an update at which no finger joint moved (`hand_still`), the
-        particles farther than `estimator.still_contact_mm` from a finger that touched the
-        estimate (`s.touching`); no particle otherwise."""
-        if not any(s.touching) or not self.hand_still(s, q6):
+        """(N,) bool: at an update at which no finger joint moved (`hand_still`), in a row
+        of such updates that has lasted `estimator.still_contact_after_s`, the particles
+        farther than `estimator.still_contact_mm` from a finger that touched the estimate
+        (`s.touching`); no particle otherwise."""
+        held = (s.still_updates + 1) * self.period >= self._still_contact_after - 1e-9
+        if not any(s.touching) or not held or not self.hand_still(s, q6):
             return np.zeros(len(particles), bool)
         gap = self._sensor.finger_clearance(particles, view)
         return np.any(gap[:, list(s.touching)] > self._still_contact, axis=1)
