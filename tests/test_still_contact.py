@@ -98,6 +98,19 @@ def test_a_check_that_would_leave_no_particle_is_not_applied():
     assert after.reinits == 0 and after.off_contact == 0
 
 
+def test_the_penetration_count_is_the_penetration_checks_alone():
+    est, q = _filter(2.0)
+    paper, _ = _filter(0.0)
+    first, _ = _still_blind(est, q, updates=0)
+    half = first.particles.copy()
+    half[::2, 0] += 0.01  # every other particle 10 mm off the pad: off contact, not penetrating
+    state = dc.replace(first, particles=half)
+    checked = est.step(state, q, BLIND, displacement=np.zeros(3))
+    plain = paper.step(state, q, BLIND, displacement=np.zeros(3))
+    assert checked.off_contact > 0
+    assert checked.penetrating == plain.penetrating
+
+
 def test_no_gate_is_the_paper_filter_to_the_bit():
     est, q = _filter(0.0)
     s = load_scenario()

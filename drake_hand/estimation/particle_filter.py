@@ -119,9 +119,9 @@ class PFState:
     sample_time: float = float("nan")
     repeated_samples: int = 0
     # estimator.still_contact_mm: whether each finger (left, right) touched the estimate at the
-    # last update at which one of its joints moved, and the particles zeroed for leaving a
-    # touching finger at the last update, and the updates in a row, up to the last, at which
-    # no joint moved (`hand_still`).
+    # last update at which one of its joints moved; the particles zeroed at the last update for
+    # leaving a touching finger; the updates in a row, up to the last, at which no joint moved
+    # (`hand_still`).
     touching: tuple[bool, bool] = (False, False)
     off_contact: int = 0
     still_updates: int = 0
@@ -279,17 +279,16 @@ class ParticleFilterEstimator(LeafSystem):
         # re-initialise around the same wrong mean.
         pen = (self._sensor.penetrating(particles, view) if cfg.reject_penetrating
                else np.zeros(len(new_log_w), bool))
-        off = np.zeros(0, bool)
+        reject, n_off = pen, 0
         if self._still_contact > 0:
             off = self.off_contact(s, q6, particles, view)
             if off.any() and not np.all(pen | off):
-                pen = pen | off
-            else:
-                off = np.zeros(0, bool)
-        n_pen, m = reject_and_max(new_log_w, pen)
+                reject, n_off = pen | off, int(off.sum())
+        _, m = reject_and_max(new_log_w, reject)
+        n_pen = int(np.count_nonzero(pen))
         counters = dict(rejected=s.rejected + n_rej, penetrating=n_pen, q_prev=q6.copy())
         if self._still_contact > 0:
-            counters["off_contact"] = int(off.sum())
+            counters["off_contact"] = n_off
         if not np.isfinite(m):
             log.warning("estimator: all particle weights vanished at step %d (%d penetrating); "
                         "re-initialising around the last estimate %s", s.step, n_pen,
@@ -422,9 +421,12 @@ class ParticleFilterEstimator(LeafSystem):
         """`PFState.touching` after an update to `mean` at joints q6: for a finger that moved
         (`fingers_moved`), whether the mean's footprint is within `estimator.still_contact_mm`
         of it; for one that did not, its flag in `s`."""
+        moved = self.fingers_moved(s, q6)
+        if not any(moved):
+            return s.touching
         gap = self._sensor.finger_clearance(np.asarray(mean, float)[None, :2], view)[0]
-        return tuple(bool(gap[f] <= self._still_contact) if moved else bool(s.touching[f])
-                     for f, moved in enumerate(self.fingers_moved(s, q6)))
+        return tuple(bool(gap[f] <= self._still_contact) if m else bool(s.touching[f])
+                     for f, m in enumerate(moved))
 
     def off_contact(self, s: PFState, q6, particles, view) -> np.ndarray:
         """(N,) bool: at an update at which no finger joint moved (`hand_still`), in a row
