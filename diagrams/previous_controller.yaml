@@ -10,6 +10,7 @@ controller:
   rollout_object_base: free
   rollout_contact_approximation: sap
   rollout_contact_approximation_beyond_period: ""
+  rollout_time_step_beyond_period: 0.0
   rollout_processes: 1
   workers: 2
   selection: min_sample

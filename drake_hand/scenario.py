@@ -308,6 +308,11 @@ class ControllerConfig:
     # "" = the same throughout; e.g. "lagged" costs less per step where only the ranking of
     # the samples' ends depends on it.
     rollout_contact_approximation_beyond_period: str = ""
+    # The rollout plant's time step (s) after the first control period: 0 = rollout_time_step
+    # throughout; e.g. 0.2 with horizon_step 0.2 steps the paper's 2 s lookahead in 11 plant
+    # steps instead of 20 (the first period keeps rollout_time_step). A multiple of
+    # rollout_time_step that divides horizon_step.
+    rollout_time_step_beyond_period: float = 0.0
     # The approach's path to the preset grasp (hand/grasp.py, `approach_sequence`):
     # "distal_first" (distal, middle, proximal stages) or "least_overlap" (over-curl, the distal
     # joints to their limit first, where a kinematic sweep says it passes less deep into the
@@ -700,12 +705,13 @@ POSITIVE_FIELDS = ("num_particles", "samples", "horizon", "cone_rays", "workers"
                    "torque_constant", "current_limit", "success_distance", "mass")
 POSITIVE_SUFFIXES = ("_hz", "time_step", "_period", "_duration", "timeout", "timeout_after_contact",
                      "horizon_step", "_max_mm")
-#: Fields that must be >= 0 (standard deviations, probabilities, margins, damping gains).
+#: Fields that must be >= 0 (standard deviations, probabilities, margins, damping gains); a
+#: name here overrides a positive suffix (0 may mean "off").
 NON_NEGATIVE_FIELDS = ("kd", "noise_std_mm", "motion_noise_std", "fiducial_noise_std",
                        "motion_spread_cap_mm", "still_contact_mm", "still_contact_after_s",
                        "glitch_probability", "slack_margin", "profile_velocity", "stall_decisions",
                        "min_range_mm", "cone_half_angle_deg", "mu_table",
-                       "mu_fingertip", "seed")
+                       "mu_fingertip", "seed", "rollout_time_step_beyond_period")
 
 
 def _is_number(v) -> bool:
@@ -723,8 +729,9 @@ def check_fields(obj, prefix: str) -> None:
             check_fields(value, name)
             continue
         items = list(enumerate(value)) if isinstance(value, list) else [(None, value)]
-        positive = f.name in POSITIVE_FIELDS or f.name.endswith(POSITIVE_SUFFIXES)
         non_negative = f.name in NON_NEGATIVE_FIELDS
+        positive = not non_negative and (f.name in POSITIVE_FIELDS
+                                         or f.name.endswith(POSITIVE_SUFFIXES))
         for i, v in items:
             if not _is_number(v):
                 continue
@@ -866,6 +873,14 @@ def validate(s: Scenario) -> None:
         raise ScenarioError(
             f"controller.horizon_step must be a multiple of controller.rollout_time_step, got "
             f"{c.horizon_step} and {c.rollout_time_step}")
+    beyond = c.rollout_time_step_beyond_period
+    if beyond > 0:
+        steps = c.horizon_step / beyond
+        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1 or beyond < c.rollout_time_step:
+            raise ScenarioError(
+                "controller.rollout_time_step_beyond_period must divide controller.horizon_step "
+                f"and be >= controller.rollout_time_step, got {beyond} (horizon_step "
+                f"{c.horizon_step}, rollout_time_step {c.rollout_time_step})")
     if c.workers < 1:
         raise ScenarioError(f"controller.workers must be >= 1, got {c.workers}")
     if not 0 <= c.switch_threshold < 1:

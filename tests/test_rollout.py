@@ -141,3 +141,34 @@ def test_second_approximation_beyond_the_first_period(start_and_actions):
     want_far = lagged._step_direct(0, want_near[:, 1, 0], a[:, 2:])
     np.testing.assert_array_equal(got[:, 2:], want_far)
     assert not np.array_equal(got[:, 2:], want_near[:, 2:])
+
+
+def test_coarser_time_step_beyond_the_first_period(start_and_actions):
+    """rollout_time_step_beyond_period: with 0.2 s horizon steps (the paper's 2 s lookahead)
+    the first period's two 0.1 s plant steps are the fine plant's to the bit, and each later
+    horizon step is one 0.2 s step of a coarse plant continued from there (11 steps, not 20)."""
+    import dataclasses as dc
+
+    s, start, _, acts = start_and_actions
+
+    def engine(time_step, beyond):
+        c = dc.replace(s.controller, horizon_step=0.2, rollout_time_step=time_step,
+                       rollout_time_step_beyond_period=beyond)
+        return RolloutEngine(dc.replace(s, controller=c), processes=1, workers=1)
+
+    fine, mixed, coarse = engine(0.1, 0.0), engine(0.1, 0.2), engine(0.2, 0.0)
+    assert mixed.near_horizon_steps == 1 and len(mixed._models) == 2
+    assert [m.substeps for m in mixed._models] == [2, 1]
+    assert (fine.plant_steps_per_rollout(10), mixed.plant_steps_per_rollout(10),
+            coarse.plant_steps_per_rollout(10)) == (20, 11, 10)
+    x0 = fine.start_state(*start)
+    a = np.clip(acts[:1], fine.lo, fine.hi)
+    want_near = fine._step_direct(0, x0, a)
+    got = mixed._step_direct(0, x0, a)
+    np.testing.assert_array_equal(got[:, :1], want_near[:, :1])
+    want_far = coarse._step_direct(0, want_near[:, 0, 0], a[:, 1:])
+    np.testing.assert_array_equal(got[:, 1:], want_far)
+    assert not np.array_equal(got[:, 1:], want_near[:, 1:])
+    # the batch path takes each model's own number of plant steps too
+    batch = RolloutEngine(mixed.scenario, processes=1, workers=2)
+    np.testing.assert_allclose(batch._step_batch(0, x0, a), got, rtol=0, atol=1e-12)

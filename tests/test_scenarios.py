@@ -49,6 +49,12 @@ def _write(tmp_path, text):
     ("estimator: {motion_finger_gains: [0.0, 0.0]}", "estimator.motion_finger_gains"),
     ("estimator: {motion_finger_gains: [20.0]}", "estimator.motion_finger_gains"),
     ("controller: {horizon_step: 0.15, rollout_time_step: 0.1}", "controller.horizon_step"),
+    ("controller: {horizon_step: 0.2, rollout_time_step_beyond_period: 0.15}",
+     "controller.rollout_time_step_beyond_period"),
+    ("controller: {horizon_step: 0.2, rollout_time_step_beyond_period: 0.05}",
+     "controller.rollout_time_step_beyond_period"),
+    ("controller: {rollout_time_step_beyond_period: -0.1}",
+     "controller.rollout_time_step_beyond_period"),
 ])
 def test_bad_scenario_input_names_the_field(tmp_path, text, field):
     with pytest.raises(ScenarioError, match=field):

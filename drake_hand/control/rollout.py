@@ -5,9 +5,10 @@ A rollout starts from the *estimated* state (measured joint angles, measured mot
 estimated object (x, y, theta), upright and at rest, zero velocities), holds one brake
 configuration over the whole horizon (the braked joints are Locked in that configuration's own
 context), and applies one motor command per horizon step (`substeps` plant steps each).
-With `controller.rollout_contact_approximation_beyond_period` set to another approximation, the
-steps after the first control period run in a second rollout Diagram with it (`_RolloutModel`;
-the same model and state layout), continued from the first one's state.
+With `controller.rollout_contact_approximation_beyond_period` set to another approximation, or
+`controller.rollout_time_step_beyond_period` to a coarser time step, the steps after the first
+control period run in a second rollout Diagram with it (`_RolloutModel`; the same model and
+state layout), continued from the first one's state.
 
 With `controller.workers` = 1 (the default) each sample is stepped in its configuration's own
 context (`CalcForcedDiscreteVariableUpdate`; as fast per step as a batch call, without its
@@ -100,22 +101,21 @@ class RolloutEngine:
         self._helpers = _start_helpers(scenario, count, workers, env)
         self.scenario = scenario
         self.time_step = float(c.rollout_time_step)
-        self.substeps = max(1, int(round(c.horizon_step / self.time_step)))
         self.workers = int(c.workers if workers is None else workers)
         self._parallel = Parallelism(self.workers)
         self.contact_tolerance = contact_tolerance
         self.object_base = c.rollout_object_base
         # The first control period's steps (what executes before the next decision) use
-        # rollout_contact_approximation; the rest of the lookahead, if
-        # rollout_contact_approximation_beyond_period names another, a second plant with it
-        # (the same model and state layout).
-        approximations = [c.rollout_contact_approximation]
-        if c.rollout_contact_approximation_beyond_period not in (
-                "", c.rollout_contact_approximation):
-            approximations.append(c.rollout_contact_approximation_beyond_period)
+        # rollout_contact_approximation at rollout_time_step; the rest of the lookahead, if
+        # rollout_contact_approximation_beyond_period or rollout_time_step_beyond_period
+        # names another, a second plant with it (the same model and state layout).
+        near = (c.rollout_contact_approximation, self.time_step)
+        far = (c.rollout_contact_approximation_beyond_period or near[0],
+               float(c.rollout_time_step_beyond_period or near[1]))
         self.near_horizon_steps = max(1, int(round(1.0 / (c.rate_hz * c.horizon_step))))
-        self._models = [_RolloutModel(scenario, self.time_step, approximation)
-                        for approximation in approximations]
+        self._models = [_RolloutModel(scenario, time_step, approximation, c.horizon_step)
+                        for approximation, time_step in ([near] if far == near
+                                                         else [near, far])]
         first = self._models[0]
         self.diagram, self.plant, self.handles = first.diagram, first.plant, first.handles
         h = self.handles
@@ -232,19 +232,23 @@ class RolloutEngine:
         """The rollout model of horizon step t (the second one beyond the first period)."""
         return self._models[0 if t < self.near_horizon_steps else -1]
 
+    def plant_steps_per_rollout(self, horizon: int) -> int:
+        """Plant steps of one rollout over `horizon` horizon steps."""
+        return sum(self._model(t).substeps for t in range(horizon))
+
     def _step_direct(self, k, x0, actions):
         n, T = actions.shape[:2]
         out = np.zeros((len(x0), T, n))
         u = np.zeros(4)
         # Horizon step t's diagram, context, discrete-state buffer and fixed input value.
-        per_step = [(m.diagram, m.contexts[k], m.discrete[k], m.inputs[k])
+        per_step = [(m.diagram, m.contexts[k], m.discrete[k], m.inputs[k], m.substeps)
                     for m in map(self._model, range(T))]
         for i in range(n):
             x = np.asarray(x0, float)
-            for t, (diagram, ctx, ds, u_value) in enumerate(per_step):
+            for t, (diagram, ctx, ds, u_value, substeps) in enumerate(per_step):
                 u[:2] = actions[i, t]
                 u_value.GetMutableData().get_mutable_value().SetFromVector(u)
-                for _ in range(self.substeps):
+                for _ in range(substeps):
                     ctx.SetDiscreteState(x)
                     diagram.CalcForcedDiscreteVariableUpdate(ctx, ds)
                     x = ds.get_vector(0).CopyToVector()
@@ -262,18 +266,20 @@ class RolloutEngine:
             U[:2] = actions[:, t].T
             X = BatchEvalUniquePeriodicDiscreteUpdate(
                 model.diagram, model.contexts[k], times, X, U,
-                num_time_steps=self.substeps, input_port_index=model.port,
+                num_time_steps=model.substeps, input_port_index=model.port,
                 parallelize=self._parallel)
             out[:, t] = X
         return out
 
 
 class _RolloutModel:
-    """One rollout Diagram (plant + scene graph with the given contact approximation) and a
-    context per brake configuration (its braked joints Locked), with the desired-state input
-    fixed in each."""
+    """One rollout Diagram (plant + scene graph with the given time step and contact
+    approximation) and a context per brake configuration (its braked joints Locked), with the
+    desired-state input fixed in each; `substeps` plant steps make one horizon step."""
 
-    def __init__(self, scenario: Scenario, time_step: float, contact_approximation: str):
+    def __init__(self, scenario: Scenario, time_step: float, contact_approximation: str,
+                 horizon_step: float):
+        self.substeps = max(1, int(round(horizon_step / time_step)))
         object_base = scenario.controller.rollout_object_base
         builder = DiagramBuilder()
         # A planar object never touches the table (its damping stands in for the friction).

@@ -236,7 +236,8 @@ def _design_info(scenario, engine) -> dict:
     c = scenario.controller
     return {"lookahead_s": c.horizon * c.horizon_step, "horizon": c.horizon,
             "horizon_step_s": c.horizon_step, "rollout_time_step_s": c.rollout_time_step,
-            "plant_steps_per_rollout": engine.substeps * c.horizon,
+            "rollout_time_step_beyond_period_s": c.rollout_time_step_beyond_period,
+            "plant_steps_per_rollout": engine.plant_steps_per_rollout(c.horizon),
             "rollout_object_base": c.rollout_object_base,
             "rollout_contact_approximation": c.rollout_contact_approximation,
             "rollout_contact_approximation_beyond_period":
