@@ -352,6 +352,14 @@ class ControllerConfig:
     # the time its plan takes effect (the rollout model runs the plan that executes meanwhile,
     # one period from the estimated state) instead of the state at the measurements.
     latency_compensation: bool = False
+    # Decisions that run on the wall clock ("realtime": `trial --realtime`, the hardware path)
+    # are anytime: their samples are rolled out in `realtime_chunks` batches, each holding a
+    # share of every configuration's samples, and no batch starts that would end later than
+    # `realtime_deadline` (a fraction of the control period) after the decision began, so a
+    # loaded machine costs samples instead of periods (docs/controller.md, "Real time").
+    # 0 = off: every sample, however late. Simulated trials ("inline") never use it.
+    realtime_deadline: float = 0.85
+    realtime_chunks: int = 3
     seed: int = 2
 
 
@@ -883,6 +891,11 @@ def validate(s: Scenario) -> None:
                 f"{c.horizon_step}, rollout_time_step {c.rollout_time_step})")
     if c.workers < 1:
         raise ScenarioError(f"controller.workers must be >= 1, got {c.workers}")
+    if not 0 <= c.realtime_deadline <= 1:
+        raise ScenarioError(
+            f"controller.realtime_deadline must be in [0, 1] (of the period), got {c.realtime_deadline}")
+    if c.realtime_chunks < 1:
+        raise ScenarioError(f"controller.realtime_chunks must be >= 1, got {c.realtime_chunks}")
     if not 0 <= c.switch_threshold < 1:
         raise ScenarioError(f"controller.switch_threshold must be in [0, 1), got {c.switch_threshold}")
     _positive("task.success_distance", s.task.success_distance)

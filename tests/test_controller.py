@@ -241,6 +241,36 @@ def test_realtime_decisions_never_wait(scenario):
     ctrl.close()
 
 
+class _SlowRollouts(_ToyRollouts):
+    """The toy, each batch taking most of a control period (a loaded machine)."""
+
+    def run(self, x0, idx, acts):
+        import time
+
+        time.sleep(0.15)
+        return super().run(x0, idx, acts)
+
+
+def test_realtime_decisions_stop_sampling_at_the_deadline(scenario):
+    """controller.realtime_deadline: a realtime decision whose first batch of samples took
+    0.15 s of a 0.2 s period rolls out no second one (it would end past 0.85 of the period),
+    and the diagnostics count it; inline decisions roll out every sample however long."""
+    period = 1.0 / scenario.controller.rate_hz
+    per = scenario.controller.samples // 9
+    used = {}
+    for mode in ("inline", "realtime"):
+        ctrl, ctx = _toy_controller(scenario, _SlowRollouts(), mode)
+        _decide(ctrl, ctx, 0.0)
+        if mode == "realtime":
+            ctrl.get_state(ctx).in_flight.future.result(timeout=10.0)
+            _decide(ctrl, ctx, period)  # takes effect, and its counts are recorded
+        d = ctrl.GetOutputPort("diagnostics").Eval(ctx)
+        used[mode] = (d.samples_used, d.cut_decisions, d.decisions)
+        ctrl.close()
+    assert used["inline"] == (9 * per, 0, 1)
+    assert used["realtime"] == (9 * (per // 3), 1, 1)
+
+
 def test_background_decisions_need_next_period_latency(scenario):
     import pytest
 

@@ -125,3 +125,61 @@ def test_mppi_reduces_cost_on_toy_problem():
             first = res.config_costs[cur]
         nom = res.nominals  # no shift: a fixed toy problem
     assert res.config_costs[cur] < 0.2 * first
+
+
+def _toy_decision_problem():
+    gain = np.linspace(0.002, 0.01, 9)
+    goal = np.array([0.3, 0.0])
+
+    def rollout(idx, acts):
+        dx = np.cumsum((acts[..., 0] - 1.0) * gain[idx][:, None], axis=1)
+        return np.zeros(dx.shape), np.stack([dx, np.zeros_like(dx)], axis=-1)
+
+    p = dc.replace(MPPIParams.from_scenario(load_scenario()), noise_std=1.0)
+    mppi = HybridMPPI(p, goal)
+    return p, mppi, mppi.initial_nominals([0.0, 0.0]), rollout
+
+
+def test_deadline_far_away_changes_nothing():
+    """Rolled out in three batches with time to spare, a decision is the one-batch decision:
+    the same samples, costs, averages and configuration."""
+    p, mppi, nom, rollout = _toy_decision_problem()
+    one = mppi.plan(nom, -1, rollout, np.random.default_rng(5))
+    calls = []
+    three = mppi.plan(nom, -1, lambda i, a: (calls.append(len(i)), rollout(i, a))[1],
+                      np.random.default_rng(5), deadline=1e9, chunks=3,
+                      clock=lambda: 0.0)
+    assert one.samples_used == three.samples_used == p.per_config * 9
+    assert calls == [p.per_config * 3] * 3 + [9]  # three batches, then the nine averages
+    assert three.config == one.config
+    np.testing.assert_allclose(np.sort(three.sample_costs), np.sort(one.sample_costs))
+    np.testing.assert_allclose(three.nominals, one.nominals)
+    np.testing.assert_allclose(three.config_costs, one.config_costs)
+
+
+def test_deadline_cuts_a_slow_decision_to_its_first_batch():
+    """Each batch takes one unit of a fake clock and the deadline is 1.5 units away: only the
+    first batch runs (a share of every configuration, with its nominal and ramp samples), and
+    the decision still averages, rolls out and chooses among all nine configurations."""
+    p, mppi, nom, rollout = _toy_decision_problem()
+    clock = [0.0]
+    seen = []
+
+    def slow(idx, acts):
+        clock[0] += 1.0
+        seen.append((idx.copy(), acts.copy()))
+        return rollout(idx, acts)
+
+    res = mppi.plan(nom, -1, slow, np.random.default_rng(5), deadline=1.5, chunks=3,
+                    clock=lambda: clock[0])
+    per = p.per_config // 3
+    assert res.samples_used == 9 * per and len(seen) == 2  # one batch, then the averages
+    idx, acts = seen[0]
+    np.testing.assert_array_equal(np.bincount(idx, minlength=9), [per] * 9)
+    _, want = sample_sequences(nom, p.per_config, p.noise_std, p.lo, p.hi,
+                               np.random.default_rng(5), p.random_walk, p.max_step
+                               if np.isfinite(p.max_step) else 0.0)
+    first = want.reshape(9, p.per_config, *want.shape[1:])[:, :per].reshape(-1, *want.shape[1:])
+    np.testing.assert_array_equal(acts, first)  # samples 0..per-1 of each, the nominal first
+    np.testing.assert_array_equal(seen[1][0], np.arange(9))
+    assert np.isfinite(res.config_costs).all() and 0 <= res.config < 9

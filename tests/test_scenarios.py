@@ -55,6 +55,8 @@ def _write(tmp_path, text):
      "controller.rollout_time_step_beyond_period"),
     ("controller: {rollout_time_step_beyond_period: -0.1}",
      "controller.rollout_time_step_beyond_period"),
+    ("controller: {realtime_deadline: 1.5}", "controller.realtime_deadline"),
+    ("controller: {realtime_chunks: 0}", "controller.realtime_chunks"),
 ])
 def test_bad_scenario_input_names_the_field(tmp_path, text, field):
     with pytest.raises(ScenarioError, match=field):

@@ -44,7 +44,9 @@ def _summary_lines(r: dict) -> list[str]:
         f"{f(r.get('decision_ms_p95'), ' ms', '{:.0f}')} p95; "
         f"{r.get('late_decisions', 0)} longer than the control period"
         + (f"; decisions {r['decisions']}, late at {r.get('late_periods', 0)} period boundaries"
-           if r.get("decisions", "inline") != "inline" else ""),
+           if r.get("decisions", "inline") != "inline" else "")
+        + (f"; {r['cut_decisions']} of {r['mppi_decisions']} cut short at the deadline "
+           f"(fewest samples {r['samples_used_min']})" if r.get("cut_decisions") else ""),
     ] + ([f"simulated clock    behind the wall clock by {r['realtime_lag_ms_p95']:.0f} ms p95, "
           f"{r['realtime_lag_ms_max']:.0f} ms at most"]
          if r.get("realtime_lag_ms_p95") is not None else [])
@@ -98,7 +100,8 @@ def _emulated_trial(s, duration, json_out=None, physics_nice=0, seed=None):
                f"closer than at the start)")
     typer.echo(f"time               {r['time']:.1f} s of wall clock, contact at "
                f"{r['t_contact']:.1f} s; {r['late_periods']} periods at which a decision was "
-               f"late")
+               f"late; {r['cut_decisions']} of {r['mppi_decisions']} decisions cut short at the "
+               f"deadline (fewest samples {r['samples_used_min']})")
     if decisions:
         typer.echo(f"MPPI decision      {statistics.median(decisions):.0f} ms median (as reported "
                    f"every 0.5 s)")

@@ -49,6 +49,9 @@ scenario):
                 a decision not done at a period boundary is late, the running plan holds its last
                 command, and the decision takes effect at the first boundary after it is done,
                 where the next one starts (`ControllerDiagnostics.late_periods` counts them).
+                Its decisions are anytime (controller.realtime_deadline): they roll out no
+                further batch of samples that would end after that fraction of the period
+                (`ControllerDiagnostics.cut_decisions`, `samples_used`).
 In the background modes the decision in flight is a handle in the ControllerState (the Context),
 the rollouts run in helper processes only (`RolloutEngine(local=False)`), and a decision sees
 only what it was given when it started (measurements, nominals, RNG counter).
@@ -90,6 +93,10 @@ class ControllerDiagnostics:
     goal_distance: float = np.nan  # m, from the estimated object position to the goal
     stalled: int = 0  # the stall rule's count (controller.stall_decisions)
     late_periods: int = 0  # "realtime" decisions: period boundaries at which one was not done
+    decisions: int = 0  # MPPI decisions made
+    cut_decisions: int = 0  # of them, cut short by controller.realtime_deadline
+    samples_used: int = 0  # samples the last decision rolled out
+    samples_used_min: int = 0  # the fewest of any decision (0 before the first)
 
 
 DECISION_MODES = ("inline", "concurrent", "realtime")
@@ -121,6 +128,8 @@ class _Decision:
     dxy: np.ndarray  # (2,) predicted object displacement over the plan's period, m
     config_costs: tuple
     decision_ms: float  # wall time of the decision
+    samples_used: int  # samples rolled out
+    cut: bool  # the deadline left samples out
 
 
 class _InFlight:
@@ -159,6 +168,10 @@ class ControllerState:
     pending_dxy: np.ndarray | None = None
     in_flight: _InFlight | None = None  # background modes: the running decision
     late_periods: int = 0
+    decisions: int = 0
+    cut_decisions: int = 0
+    samples_used: int = 0
+    samples_used_min: int = 0
 
 
 class HybridMPPIController(LeafSystem):
@@ -193,6 +206,11 @@ class HybridMPPIController(LeafSystem):
         self._delayed = c.latency == "next_period"
         self._compensate = c.latency_compensation
         self._params = MPPIParams.from_scenario(scenario)
+        # Anytime decisions on the wall clock only: a simulated trial's results never depend
+        # on the machine's speed.
+        self._deadline_s = (c.realtime_deadline / c.rate_hz
+                            if decisions == "realtime" and c.realtime_deadline > 0 else None)
+        self._chunks = c.realtime_chunks
         self._mppi = HybridMPPI(self._params, scenario.object.goal_xy)
         self._step = c.horizon_step  # s, one horizon step
         self._steps_per_period = max(1, int(round(self._period / self._step)))
@@ -257,7 +275,9 @@ class HybridMPPIController(LeafSystem):
         out.set_value(ControllerDiagnostics(
             phase=s.phase, config=s.config, config_costs=s.config_costs,
             decision_ms=s.decision_ms, t_contact=s.t_contact, goal_distance=s.goal_distance,
-            stalled=s.stalled, late_periods=s.late_periods))
+            stalled=s.stalled, late_periods=s.late_periods, decisions=s.decisions,
+            cut_decisions=s.cut_decisions, samples_used=s.samples_used,
+            samples_used_min=s.samples_used_min))
 
     def _calc_pred(self, context, out):
         out.SetFromVector(self.get_state(context).predicted_dxy)
@@ -369,16 +389,20 @@ class HybridMPPIController(LeafSystem):
         """One hybrid-MPPI decision from `d` (no controller state is read or written)."""
         t0 = time.perf_counter()
         rng = np.random.default_rng([self._seed, d.rng_counter])
+        deadline = None if self._deadline_s is None else t0 + self._deadline_s
         res = self._mppi.plan(d.nominals, d.config,
                               lambda i, a: self._rollouts.run(d.x0, i, a), rng,
-                              start=d.start, set_aside=d.set_aside)
+                              start=d.start, set_aside=d.set_aside, deadline=deadline,
+                              chunks=self._chunks)
         n = self._steps_per_period
         pred = res.predicted_xy[res.config, min(n, len(res.sequence)) - 1]
         dxy = (pred - d.obj_xy) if np.all(np.isfinite(pred)) else np.zeros(2)
         return _Decision(plan=res.sequence[:n].copy(), brakes=BRAKE_CONFIGS[res.config].copy(),
                          config=res.config, nominals=self._mppi_shift(res.nominals), dxy=dxy,
                          config_costs=tuple(float(c) for c in res.config_costs),
-                         decision_ms=(time.perf_counter() - t0) * 1e3)
+                         decision_ms=(time.perf_counter() - t0) * 1e3,
+                         samples_used=res.samples_used,
+                         cut=res.samples_used < self._params.per_config * NUM_CONFIGS)
 
     def _take(self, s: ControllerState, d: _Decision) -> None:
         """An inline decision at s.t_plan: in effect now ("instant") or at the next update."""
@@ -403,6 +427,11 @@ class HybridMPPIController(LeafSystem):
         """What a decision sets besides its plan: configuration, warm start, costs, time."""
         s.config, s.nominals = d.config, d.nominals
         s.config_costs, s.decision_ms = d.config_costs, d.decision_ms
+        s.decisions += 1
+        s.cut_decisions += int(d.cut)
+        s.samples_used = d.samples_used
+        s.samples_used_min = (d.samples_used if s.samples_used_min == 0
+                              else min(s.samples_used_min, d.samples_used))
 
     @staticmethod
     def _hold_last_command(s: ControllerState) -> None:

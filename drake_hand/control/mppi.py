@@ -15,6 +15,12 @@ decision) and takes its cost; "min_sample" takes the minimum sample cost of the 
 chosen configuration's averaged sequence (samples + 1). Either way the rolled-out averages give
 the object path each predicts (`PlanResult.predicted_xy`).
 
+A deadline (`plan(deadline=...)`, the real-time controller's `controller.realtime_deadline`)
+makes the decision anytime: the samples are rolled out in `chunks` batches, each holding a
+share of every configuration's samples (the first one its nominal and ramp samples), and no
+further batch starts once the time it took would pass the deadline; the averages then come
+from the samples rolled out (`PlanResult.samples_used`).
+
 Selection: first decision, the cheapest configuration; afterwards switch only when another
 configuration is at least `switch_threshold` (phi = 25%) cheaper than the current one, i.e.
 J_other <= (1 - phi) * J_current.
@@ -26,6 +32,7 @@ Cost of a trajectory: J = c1 * sum_{t=1..T} (fingertips not touching the object 
 from __future__ import annotations
 
 import dataclasses as dc
+import time
 from typing import Callable
 
 import numpy as np
@@ -198,6 +205,7 @@ class PlanResult:
     config_costs: np.ndarray  # (K,) the costs the selection compared (MPPIParams.selection)
     sample_costs: np.ndarray  # (N,)
     predicted_xy: np.ndarray  # (K, T, 2) object (x, y) along each averaged rollout (NaN if none)
+    samples_used: int  # samples rolled out (all of them unless a deadline cut the decision)
 
 
 RolloutFn = Callable[[np.ndarray, np.ndarray], tuple]  # (config_idx, actions) -> (miss, xy)
@@ -220,12 +228,15 @@ class HybridMPPI:
         return np.tile(m, (self.p.num_configs, self.p.horizon, 1))
 
     def plan(self, nominals, current: int, rollout: RolloutFn, rng: np.random.Generator,
-             start=None, set_aside: bool = False) -> PlanResult:
+             start=None, set_aside: bool = False, deadline: float | None = None,
+             chunks: int = 1, clock: Callable[[], float] = time.perf_counter) -> PlanResult:
         """One decision: `samples` rollouts, then the averaged sequences' rollouts (all 9 with
         selection "averages", whose costs choose the configuration; the chosen one's with
         "min_sample"), `MPPIParams.rollouts_per_decision` in all. `start` (2,): the motor
         command the new sequences follow on, from which they are rate-limited. set_aside: see
-        select_configuration."""
+        select_configuration. deadline (a `clock()` value, s): roll the samples out in
+        `chunks` batches and start no batch that would end after it (module docstring); None
+        rolls every sample out in one batch."""
         p = self.p
         idx, acts = sample_sequences(nominals, p.per_config, p.noise_std, p.lo, p.hi, rng,
                                      p.random_walk,
@@ -233,7 +244,11 @@ class HybridMPPI:
                                      else 0.0)
         if start is not None:
             acts = limit_rate(acts, start, p.max_step)
-        miss, xy = rollout(idx, acts)
+        if deadline is None or chunks <= 1:
+            miss, xy = rollout(idx, acts)
+        else:
+            idx, acts, miss, xy = _rollout_until(idx, acts, rollout, p.per_config, chunks,
+                                                 deadline, clock, p.num_configs)
         costs = trajectory_cost(miss, xy[:, -1], self.goal, p.c1, p.c2)
         avg, jmin, _ = weighted_average(acts, costs, idx, p.num_configs, p.lambda_)
         avg = np.clip(avg, p.lo, p.hi)
@@ -250,4 +265,27 @@ class HybridMPPI:
             k = select_configuration(jmin, current, p.switch_threshold, set_aside)
             _, axy = rollout(np.array([k]), avg[k:k + 1])
             pred[k] = axy[0]
-        return PlanResult(k, avg[k].copy(), avg, config_costs, costs, pred)
+        return PlanResult(k, avg[k].copy(), avg, config_costs, costs, pred, len(idx))
+
+
+def _rollout_until(idx, acts, rollout: RolloutFn, per_config: int, chunks: int,
+                   deadline: float, clock, num_configs: int):
+    """The samples (config-major, `per_config` each) rolled out in `chunks` batches of the
+    same share of every configuration (sample j of each configuration in batch
+    j * chunks // per_config), while the next batch, taking as long as the slowest so far plus
+    the averages' share, would end by `deadline`. Returns the rolled-out (idx, acts, miss, xy)."""
+    j = np.tile(np.arange(per_config), len(idx) // per_config)
+    batch = j * min(chunks, per_config) // per_config
+    done = np.zeros(len(idx), bool)
+    miss = np.zeros(acts.shape[:2])
+    xy = np.zeros(acts.shape[:2] + (2,))
+    slowest = 0.0
+    for b in range(int(batch.max()) + 1):
+        sel = batch == b
+        if b > 0 and clock() + slowest * (1.0 + num_configs / sel.sum()) > deadline:
+            break
+        t0 = clock()
+        miss[sel], xy[sel] = rollout(idx[sel], acts[sel])
+        slowest = max(slowest, clock() - t0)
+        done |= sel
+    return idx[done], acts[done], miss[done], xy[done]

@@ -106,6 +106,13 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
     return TrialParts(diagram, station, estimator, controller, hardware)
 
 
+def deadline_counts(diag) -> dict:
+    """The controller's decision counts (`ControllerDiagnostics`): MPPI decisions, those that
+    controller.realtime_deadline cut short, and the fewest samples any of them rolled out."""
+    return {"mppi_decisions": int(diag.decisions), "cut_decisions": int(diag.cut_decisions),
+            "samples_used_min": int(diag.samples_used_min)}
+
+
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
               max_time: float | None = None, realtime: bool = False,
               decisions: str | None = None, simulation_nice: int = 0) -> dict:
@@ -119,7 +126,8 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     done at a period boundary is late, counted in `late_periods`). `decisions` overrides
     where decisions run (default: "realtime" with realtime=True, else "inline"; "concurrent"
     gives inline's results with the decision and the simulation overlapping in wall time).
-    `late_decisions` counts the decisions that took longer than the control period.
+    `late_decisions` counts the decisions that took longer than the control period;
+    `cut_decisions` those that controller.realtime_deadline cut short (realtime only).
     With realtime=True, `realtime_lag_ms_p95` / `_max` say how far the simulated clock fell
     behind the wall clock (sampled every SAMPLE_PERIOD).
 
@@ -221,7 +229,9 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
                                  else None)
     period_ms = 1e3 / scenario.controller.rate_hz
     result["late_decisions"] = int(np.sum(decisions > period_ms))
-    result["late_periods"] = int(ports["controller.diagnostics"].Eval(root).late_periods)
+    diag = ports["controller.diagnostics"].Eval(root)
+    result["late_periods"] = int(diag.late_periods)
+    result.update(deadline_counts(diag))
     result["realtime"] = bool(realtime)
     if realtime:  # the loop samples the lag before its first break, so `lags` is not empty
         lag_ms = np.maximum(np.asarray(lags) - lags[0], 0.0) * 1e3
@@ -402,7 +412,8 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
     xy = np.asarray(path[-1][1:])
     r.update(success=bool(at_goal), goal_reached_sim_time_s=at_goal[0] if at_goal else None,
              progress_mm=float((start - np.linalg.norm(xy - goal)) * 1e3), object_path=path,
-             late_periods=int(diag.late_periods), t_contact=float(diag.t_contact),
+             late_periods=int(diag.late_periods), **deadline_counts(diag),
+             t_contact=float(diag.t_contact),
              physics_nice=int(physics_nice), world=world, seeds=_streams(scenario, seed),
              physics_lag_ms_max=float(max(lags) * 1e3) if lags else None,
              goal_distance_mm=float(goal_errors(xy, goal, scenario.task.success_axis)[0] * 1e3))
