@@ -359,7 +359,7 @@ class ControllerConfig:
     # loaded machine costs samples instead of periods (docs/controller.md, "Real time").
     # 0 = off: every sample, however late. Simulated trials ("inline") never use it.
     realtime_deadline: float = 0.85
-    realtime_chunks: int = 3
+    realtime_chunks: int = 6
     seed: int = 2
 
 

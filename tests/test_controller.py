@@ -268,7 +268,8 @@ def test_realtime_decisions_stop_sampling_at_the_deadline(scenario):
         used[mode] = (d.samples_used, d.cut_decisions, d.decisions)
         ctrl.close()
     assert used["inline"] == (9 * per, 0, 1)
-    assert used["realtime"] == (9 * (per // 3), 1, 1)
+    first = sum(j * scenario.controller.realtime_chunks // per == 0 for j in range(per))
+    assert used["realtime"] == (9 * first, 1, 1)
 
 
 def test_background_decisions_need_next_period_latency(scenario):

@@ -97,6 +97,7 @@ class ControllerDiagnostics:
     cut_decisions: int = 0  # of them, cut short by controller.realtime_deadline
     samples_used: int = 0  # samples the last decision rolled out
     samples_used_min: int = 0  # the fewest of any decision (0 before the first)
+    samples_used_total: int = 0  # summed over the decisions
 
 
 DECISION_MODES = ("inline", "concurrent", "realtime")
@@ -172,6 +173,7 @@ class ControllerState:
     cut_decisions: int = 0
     samples_used: int = 0
     samples_used_min: int = 0
+    samples_used_total: int = 0
 
 
 class HybridMPPIController(LeafSystem):
@@ -277,7 +279,7 @@ class HybridMPPIController(LeafSystem):
             decision_ms=s.decision_ms, t_contact=s.t_contact, goal_distance=s.goal_distance,
             stalled=s.stalled, late_periods=s.late_periods, decisions=s.decisions,
             cut_decisions=s.cut_decisions, samples_used=s.samples_used,
-            samples_used_min=s.samples_used_min))
+            samples_used_min=s.samples_used_min, samples_used_total=s.samples_used_total))
 
     def _calc_pred(self, context, out):
         out.SetFromVector(self.get_state(context).predicted_dxy)
@@ -430,6 +432,7 @@ class HybridMPPIController(LeafSystem):
         s.decisions += 1
         s.cut_decisions += int(d.cut)
         s.samples_used = d.samples_used
+        s.samples_used_total += d.samples_used
         s.samples_used_min = (d.samples_used if s.samples_used_min == 0
                               else min(s.samples_used_min, d.samples_used))
 

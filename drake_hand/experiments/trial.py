@@ -108,9 +108,11 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
 
 def deadline_counts(diag) -> dict:
     """The controller's decision counts (`ControllerDiagnostics`): MPPI decisions, those that
-    controller.realtime_deadline cut short, and the fewest samples any of them rolled out."""
-    return {"mppi_decisions": int(diag.decisions), "cut_decisions": int(diag.cut_decisions),
-            "samples_used_min": int(diag.samples_used_min)}
+    controller.realtime_deadline cut short, and the fewest and the mean samples they rolled out."""
+    n = int(diag.decisions)
+    return {"mppi_decisions": n, "cut_decisions": int(diag.cut_decisions),
+            "samples_used_min": int(diag.samples_used_min),
+            "samples_used_mean": diag.samples_used_total / n if n else None}
 
 
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
