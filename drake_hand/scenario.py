@@ -336,6 +336,14 @@ class ControllerConfig:
     # stalled configuration forever under the 25 % rule. 0 turns the rule off (the paper).
     stall_decisions: int = 3
     stall_shortfall: float = 0.001
+    # Adaptive rollout resistance (beyond the paper; 1 = off): after each decision whose plan
+    # fell short of its predicted progress by more than `stall_shortfall`, the rollouts' planar
+    # damping is multiplied by `rollout_damping_growth` (at most `rollout_damping_max_scale`
+    # times rollout_planar_damping); after one that did not, divided by it (at least 1x). An
+    # object that resists more than the model (a heavier or grippier one, the realistic world)
+    # then gets the firmer pushes that a resisting model plans (docs/controller.md).
+    rollout_damping_growth: float = 1.0
+    rollout_damping_max_scale: float = 4.0
     # How the rollouts use the cores: `rollout_processes` persistent processes (the controller's
     # own plus helpers, each owning its rollout plant and contexts; one synchronisation per
     # batch), each running BatchEval on `workers` threads (OpenMP). See docs/controller.md.
@@ -894,6 +902,13 @@ def validate(s: Scenario) -> None:
     if not 0 <= c.realtime_deadline <= 1:
         raise ScenarioError(
             f"controller.realtime_deadline must be in [0, 1] (of the period), got {c.realtime_deadline}")
+    if c.rollout_damping_growth < 1 or c.rollout_damping_max_scale < 1:
+        raise ScenarioError(
+            "controller.rollout_damping_growth and controller.rollout_damping_max_scale must be "
+            f">= 1, got {c.rollout_damping_growth} and {c.rollout_damping_max_scale}")
+    if c.rollout_damping_growth > 1 and c.rollout_object_base != "planar":
+        raise ScenarioError("controller.rollout_damping_growth needs controller.rollout_object_base "
+                            f"planar, got {c.rollout_object_base!r}")
     if c.realtime_chunks < 1:
         raise ScenarioError(f"controller.realtime_chunks must be >= 1, got {c.realtime_chunks}")
     if not 0 <= c.switch_threshold < 1:

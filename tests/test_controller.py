@@ -4,6 +4,7 @@ i.e. fiducial-like): ports, the approach phase, and MPPI near the goal."""
 import dataclasses as dc
 
 import numpy as np
+import pytest
 
 from drake_hand.control.controller import PHASE_MPPI, HybridMPPIController
 from drake_hand.experiments.wiring import ClosedLoop, mid_task_state
@@ -57,6 +58,42 @@ def test_stall_rule_counts_shortfalls_and_sets_aside(scenario):
     for _ in range(5):
         s.predicted_dxy = np.array([0.003, 0.0])
         assert off._update_stall(s, xy) is False
+
+
+def test_rollout_damping_grows_on_shortfalls_and_shrinks_back(scenario):
+    """controller.rollout_damping_growth: each decision whose plan fell short multiplies the
+    rollouts' damping scale (capped), each that did not divides it (floored at 1); the scale
+    reaches the rollouts with the decision's input; off (1) it stays 1."""
+    from drake_hand.control.controller import ControllerState
+
+    ctrl = dc.replace(scenario.controller, rollout_damping_growth=1.5, rollout_damping_max_scale=3.0)
+    c = HybridMPPIController(dc.replace(scenario, controller=ctrl), rollouts=_ToyRollouts())
+    goal = np.asarray(scenario.object.goal_xy, float)
+    s = ControllerState()
+    xy = goal - [0.02, 0.0]
+    c._update_stall(s, xy)
+    scales = []
+    for _ in range(4):  # predicted 3 mm, moved 0.5 mm: short
+        s.predicted_dxy = np.array([0.003, 0.0])
+        xy = xy + [0.0005, 0.0]
+        c._update_stall(s, xy)
+        scales.append(s.damping_scale)
+    np.testing.assert_allclose(scales, [1.5, 2.25, 3.0, 3.0])
+    for want in (2.0, 1.0 / 0.75, 1.0):  # delivered: back down, not below 1
+        s.predicted_dxy = np.array([0.003, 0.0])
+        xy = xy + [0.003, 0.0]
+        c._update_stall(s, xy)
+        assert s.damping_scale == pytest.approx(want)
+    assert s.damping_scale_max == 3.0
+    s.damping_scale = 2.0
+    q, m = np.zeros(6), np.array([1.0, 1.0])
+    assert c._decision_input(s, q, m, np.r_[xy, 0.0], False).damping_scale == 2.0
+    off = HybridMPPIController(scenario, rollouts=_ToyRollouts())
+    s = ControllerState()
+    off._update_stall(s, xy)
+    s.predicted_dxy = np.array([0.003, 0.0])
+    off._update_stall(s, xy)
+    assert s.damping_scale == 1.0
 
 
 def test_approach_ends_in_contact_at_initial_pose(scenario):
@@ -120,7 +157,7 @@ class _ToyRollouts:
     def start_state(self, q, m, obj):
         return np.asarray(obj, float)
 
-    def run(self, x0, idx, acts):
+    def run(self, x0, idx, acts, damping_scale=1.0):
         xy = np.zeros(acts.shape[:2] + (2,))
         xy[..., 0] = x0[0] + 0.01 * (acts[..., 0] - 1.0)
         xy[..., 1] = x0[1]
@@ -138,7 +175,7 @@ class _GatedRollouts(_ToyRollouts):
 
         self.gate = threading.Event()
 
-    def run(self, x0, idx, acts):
+    def run(self, x0, idx, acts, damping_scale=1.0):
         assert self.gate.wait(10.0), "the test never opened the gate"
         return super().run(x0, idx, acts)
 
@@ -244,7 +281,7 @@ def test_realtime_decisions_never_wait(scenario):
 class _SlowRollouts(_ToyRollouts):
     """The toy, each batch taking most of a control period (a loaded machine)."""
 
-    def run(self, x0, idx, acts):
+    def run(self, x0, idx, acts, damping_scale=1.0):
         import time
 
         time.sleep(0.15)

@@ -172,3 +172,23 @@ def test_coarser_time_step_beyond_the_first_period(start_and_actions):
     # the batch path takes each model's own number of plant steps too
     batch = RolloutEngine(mixed.scenario, processes=1, workers=2)
     np.testing.assert_allclose(batch._step_batch(0, x0, a), got, rtol=0, atol=1e-12)
+
+
+def test_damping_scale_resists_the_push_and_reaches_the_helpers(start_and_actions):
+    """A larger planar damping (controller.rollout_damping_growth's scale) moves the rollout
+    object less under the same pushes; the helpers apply the scale sent with the batch, and
+    scale 1 afterwards gives back the model's rollouts bitwise."""
+    s, start, idx, acts = start_and_actions
+    direct = RolloutEngine(s, processes=1, workers=1)
+    split = RolloutEngine(s, processes=2, workers=1)
+    try:
+        x0 = direct.start_state(*start)
+        _, xy1 = direct.run(x0, idx, acts)
+        _, xy3 = direct.run(x0, idx, acts, damping_scale=3.0)
+        moved = lambda xy: np.linalg.norm(xy[:, -1] - start[2][:2], axis=1)  # noqa: E731
+        assert np.median(moved(xy3)) < 0.8 * np.median(moved(xy1))
+        np.testing.assert_array_equal(split.run(x0, idx, acts, damping_scale=3.0)[1], xy3)
+        np.testing.assert_array_equal(direct.run(x0, idx, acts)[1], xy1)
+        np.testing.assert_array_equal(split.run(x0, idx, acts)[1], xy1)
+    finally:
+        split.close()

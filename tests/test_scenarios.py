@@ -57,6 +57,9 @@ def _write(tmp_path, text):
      "controller.rollout_time_step_beyond_period"),
     ("controller: {realtime_deadline: 1.5}", "controller.realtime_deadline"),
     ("controller: {realtime_chunks: 0}", "controller.realtime_chunks"),
+    ("controller: {rollout_damping_growth: 0.5}", "controller.rollout_damping_growth"),
+    ("controller: {rollout_damping_growth: 1.25, rollout_object_base: free}",
+     "controller.rollout_damping_growth"),
 ])
 def test_bad_scenario_input_names_the_field(tmp_path, text, field):
     with pytest.raises(ScenarioError, match=field):

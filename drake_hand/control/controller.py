@@ -98,6 +98,8 @@ class ControllerDiagnostics:
     samples_used: int = 0  # samples the last decision rolled out
     samples_used_min: int = 0  # the fewest of any decision (0 before the first)
     samples_used_total: int = 0  # summed over the decisions
+    damping_scale: float = 1.0  # the rollouts' planar damping factor now (1: the model's)
+    damping_scale_max: float = 1.0  # the largest it has been
 
 
 DECISION_MODES = ("inline", "concurrent", "realtime")
@@ -116,6 +118,7 @@ class _DecisionInput:
     rng_counter: int
     start: np.ndarray  # (2,) command the new plan follows on
     set_aside: bool  # the stall rule sets the current configuration aside
+    damping_scale: float  # the rollouts' planar damping factor (rollout_damping_growth)
 
 
 @dc.dataclass(frozen=True)
@@ -159,6 +162,8 @@ class ControllerState:
     predicted_dxy: np.ndarray = dc.field(default_factory=lambda: np.zeros(2))
     last_obj_xy: np.ndarray | None = None  # estimated object (x, y) at the last decision
     stalled: int = 0  # decisions in a row whose plan fell short of its predicted progress
+    damping_scale: float = 1.0  # the rollouts' planar damping factor (rollout_damping_growth)
+    damping_scale_max: float = 1.0  # the largest it has been
     config_costs: tuple = (np.nan,) * NUM_CONFIGS
     decision_ms: float = 0.0
     goal_distance: float = np.nan  # m, estimated, at the last update
@@ -279,7 +284,8 @@ class HybridMPPIController(LeafSystem):
             decision_ms=s.decision_ms, t_contact=s.t_contact, goal_distance=s.goal_distance,
             stalled=s.stalled, late_periods=s.late_periods, decisions=s.decisions,
             cut_decisions=s.cut_decisions, samples_used=s.samples_used,
-            samples_used_min=s.samples_used_min, samples_used_total=s.samples_used_total))
+            samples_used_min=s.samples_used_min, samples_used_total=s.samples_used_total,
+            damping_scale=s.damping_scale, damping_scale_max=s.damping_scale_max))
 
     def _calc_pred(self, context, out):
         out.SetFromVector(self.get_state(context).predicted_dxy)
@@ -385,7 +391,7 @@ class HybridMPPIController(LeafSystem):
             obj_xy = self._rollouts.object_pose_from_states(x0[:, None])[0][0]
         return _DecisionInput(x0=x0, obj_xy=obj_xy,
                               nominals=s.nominals.copy(), config=s.config, rng_counter=counter,
-                              start=start, set_aside=set_aside)
+                              start=start, set_aside=set_aside, damping_scale=s.damping_scale)
 
     def _decide(self, d: _DecisionInput) -> _Decision:
         """One hybrid-MPPI decision from `d` (no controller state is read or written)."""
@@ -393,7 +399,8 @@ class HybridMPPIController(LeafSystem):
         rng = np.random.default_rng([self._seed, d.rng_counter])
         deadline = None if self._deadline_s is None else t0 + self._deadline_s
         res = self._mppi.plan(d.nominals, d.config,
-                              lambda i, a: self._rollouts.run(d.x0, i, a), rng,
+                              lambda i, a: self._rollouts.run(d.x0, i, a, d.damping_scale),
+                              rng,
                               start=d.start, set_aside=d.set_aside, deadline=deadline,
                               chunks=self._chunks)
         n = self._steps_per_period
@@ -443,17 +450,27 @@ class HybridMPPIController(LeafSystem):
     def _update_stall(self, s: ControllerState, obj_xy) -> bool:
         """The stall rule (scenario.controller.stall_decisions): counts decisions whose plan
         made less progress toward the goal (estimated) than its rollout predicted, by more than
-        stall_shortfall; True (set the configuration aside) when the count reaches the limit."""
+        stall_shortfall; True (set the configuration aside) when the count reaches the limit.
+        The same shortfall grows or shrinks the rollouts' damping scale
+        (controller.rollout_damping_growth)."""
         c = self._scenario.controller
-        if c.stall_decisions == 0:
+        if c.stall_decisions == 0 and c.rollout_damping_growth == 1:
             return False
         goal = self._mppi.goal
         if s.last_obj_xy is not None:
             before = np.linalg.norm(s.last_obj_xy - goal)
             predicted = before - np.linalg.norm(s.last_obj_xy + s.predicted_dxy - goal)
             actual = before - np.linalg.norm(obj_xy - goal)
-            s.stalled = s.stalled + 1 if predicted - actual > c.stall_shortfall else 0
+            short = predicted - actual > c.stall_shortfall
+            s.stalled = s.stalled + 1 if short else 0
+            if c.rollout_damping_growth > 1:  # adaptive rollout resistance
+                g = c.rollout_damping_growth
+                s.damping_scale = (min(s.damping_scale * g, c.rollout_damping_max_scale)
+                                   if short else max(s.damping_scale / g, 1.0))
+                s.damping_scale_max = max(s.damping_scale_max, s.damping_scale)
         s.last_obj_xy = np.asarray(obj_xy, float).copy()
+        if c.stall_decisions == 0:
+            return False
         if s.stalled >= c.stall_decisions:
             s.stalled = 0
             return True

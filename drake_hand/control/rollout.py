@@ -173,8 +173,10 @@ class RolloutEngine:
         return np.sum(gaps > self.contact_tolerance, axis=-1)
 
     # ------------------------------------------------------------------ rollouts
-    def run(self, x0, config_idx, actions):
+    def run(self, x0, config_idx, actions, damping_scale: float = 1.0):
         """config_idx (n,), actions (n, T, 2) -> (not_in_contact (n, T), object_xy (n, T, 2)).
+        damping_scale multiplies the planar object's damping (`rollout_planar_damping`) for
+        this batch (the controller's `rollout_damping_growth`).
 
         With helper processes, sample i goes to part i % P (part 0 is computed here, or by the
         first helper with `local=False`)."""
@@ -182,19 +184,19 @@ class RolloutEngine:
         actions = np.asarray(actions, float)
         helpers = self._helpers.connections() if self._helpers is not None else []
         if not helpers or (self.local and len(config_idx) < 2):
-            return self.run_local(x0, config_idx, actions)
+            return self.run_local(x0, config_idx, actions, damping_scale)
         first = int(self.local)  # the part the first helper computes
         parts = len(helpers) + first
         x0 = np.asarray(x0, float)
         busy = [(p, conn) for p, conn in enumerate(helpers, start=first)
                 if len(config_idx[p::parts])]
         for p, conn in busy:
-            conn.send((x0, config_idx[p::parts], actions[p::parts]))
+            conn.send((x0, config_idx[p::parts], actions[p::parts], damping_scale))
         miss = np.zeros(actions.shape[:2])
         xy = np.zeros(actions.shape[:2] + (2,))
         if self.local:
             miss[0::parts], xy[0::parts] = self.run_local(x0, config_idx[0::parts],
-                                                          actions[0::parts])
+                                                          actions[0::parts], damping_scale)
         for p, conn in busy:
             result = conn.recv()
             if isinstance(result, BaseException):
@@ -208,10 +210,11 @@ class RolloutEngine:
             self._helpers.close()
             self._helpers = None
 
-    def run_local(self, x0, config_idx, actions):
+    def run_local(self, x0, config_idx, actions, damping_scale: float = 1.0):
         """`run` in this process only: with one thread, each sample is stepped directly in its
         configuration's context (`CalcForcedDiscreteVariableUpdate`, no context clones); with
         more, one BatchEval call per (configuration, horizon step) over the samples."""
+        self.set_damping_scale(damping_scale)
         config_idx = np.asarray(config_idx, int)
         actions = np.clip(np.asarray(actions, float), self.lo, self.hi)
         n, T = actions.shape[:2]
@@ -227,6 +230,12 @@ class RolloutEngine:
         miss = self.tips_not_in_contact(flat).reshape(T, n).T
         xy = self.object_pose_from_states(flat)[0].reshape(T, n, 2).transpose(1, 0, 2)
         return miss.astype(float), xy
+
+    def set_damping_scale(self, scale: float) -> None:
+        """The planar object's damping in every rollout context: `rollout_planar_damping(...)`
+        times `scale` (a joint parameter of each context; set only when it changes)."""
+        for m in self._models:
+            m.set_damping_scale(float(scale))
 
     def _model(self, t: int) -> "_RolloutModel":
         """The rollout model of horizon step t (the second one beyond the first period)."""
@@ -289,6 +298,10 @@ class _RolloutModel:
                                      planar_damping=rollout_planar_damping(scenario),
                                      contact_approximation=contact_approximation)
         self.port = builder.ExportInput(plant.get_desired_state_input_port(h.hand), "desired")
+        self._damping = rollout_planar_damping(scenario)
+        self._damping_scale = 1.0
+        self._planar = (plant.GetJointByName("object_planar") if object_base == "planar"
+                        else None)
         self.diagram = builder.Build()
         self.plant, self.handles = plant, h
         self.contexts, self.inputs, self.discrete = [], [], []
@@ -301,6 +314,17 @@ class _RolloutModel:
             self.inputs.append(self.diagram.get_input_port(0).FixValue(ctx, np.zeros(4)))
             self.discrete.append(self.diagram.AllocateDiscreteVariables())
             self.contexts.append(ctx)
+
+    def set_damping_scale(self, scale: float) -> None:
+        if scale == self._damping_scale:
+            return
+        if self._planar is None:
+            raise ValueError("a rollout damping scale needs the planar rollout object "
+                             "(controller.rollout_object_base: planar)")
+        for ctx in self.contexts:
+            self._planar.SetDampingVector(self.plant.GetMyMutableContextFromRoot(ctx),
+                                          self._damping * scale)
+        self._damping_scale = scale
 
 
 class _Helpers:
@@ -368,8 +392,8 @@ def _stop(conns, procs) -> None:
 
 def serve_helper(conn) -> None:
     """A helper process's loop: receives (scenario, workers), builds a single-process engine,
-    answers (x0, idx, actions) batches with (miss, xy) until it receives None or the
-    connection closes."""
+    answers (x0, idx, actions, damping_scale) batches with (miss, xy) until it receives None
+    or the connection closes."""
     try:
         scenario, workers = conn.recv()
         engine = RolloutEngine(scenario, workers=workers, processes=1)

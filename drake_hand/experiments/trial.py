@@ -106,13 +106,15 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
     return TrialParts(diagram, station, estimator, controller, hardware)
 
 
-def deadline_counts(diag) -> dict:
+def controller_counts(diag) -> dict:
     """The controller's decision counts (`ControllerDiagnostics`): MPPI decisions, those that
-    controller.realtime_deadline cut short, and the fewest and the mean samples they rolled out."""
+    controller.realtime_deadline cut short, the fewest and the mean samples they rolled out,
+    and the largest rollout damping scale (controller.rollout_damping_growth)."""
     n = int(diag.decisions)
     return {"mppi_decisions": n, "cut_decisions": int(diag.cut_decisions),
             "samples_used_min": int(diag.samples_used_min),
-            "samples_used_mean": diag.samples_used_total / n if n else None}
+            "samples_used_mean": diag.samples_used_total / n if n else None,
+            "rollout_damping_scale_max": float(diag.damping_scale_max)}
 
 
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,
@@ -233,7 +235,7 @@ def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int
     result["late_decisions"] = int(np.sum(decisions > period_ms))
     diag = ports["controller.diagnostics"].Eval(root)
     result["late_periods"] = int(diag.late_periods)
-    result.update(deadline_counts(diag))
+    result.update(controller_counts(diag))
     result["realtime"] = bool(realtime)
     if realtime:  # the loop samples the lag before its first break, so `lags` is not empty
         lag_ms = np.maximum(np.asarray(lags) - lags[0], 0.0) * 1e3
@@ -414,7 +416,7 @@ def run_emulated_hardware_trial(scenario: Scenario, link_dir, duration: float = 
     xy = np.asarray(path[-1][1:])
     r.update(success=bool(at_goal), goal_reached_sim_time_s=at_goal[0] if at_goal else None,
              progress_mm=float((start - np.linalg.norm(xy - goal)) * 1e3), object_path=path,
-             late_periods=int(diag.late_periods), **deadline_counts(diag),
+             late_periods=int(diag.late_periods), **controller_counts(diag),
              t_contact=float(diag.t_contact),
              physics_nice=int(physics_nice), world=world, seeds=_streams(scenario, seed),
              physics_lag_ms_max=float(max(lags) * 1e3) if lags else None,
