@@ -387,7 +387,8 @@ class HybridMPPIController(LeafSystem):
         if self._compensate and s.config >= 0:
             # `before` runs in the current configuration from now until the new plan takes
             # effect, one period on: start the new plan's rollouts where the model puts it.
-            x0 = self._rollouts.advance(x0, s.config, before[:self._steps_per_period])
+            x0 = self._rollouts.advance(x0, s.config, before[:self._steps_per_period],
+                                        s.damping_scale)
             obj_xy = self._rollouts.object_pose_from_states(x0[:, None])[0][0]
         return _DecisionInput(x0=x0, obj_xy=obj_xy,
                               nominals=s.nominals.copy(), config=s.config, rng_counter=counter,

@@ -146,11 +146,12 @@ class RolloutEngine:
             p.SetFreeBodyPose(pc, h.object_body, object_pose(self.scenario, (x, y), th))
         return p.GetPositionsAndVelocities(pc).copy()
 
-    def advance(self, x0, config: int, actions) -> np.ndarray:
+    def advance(self, x0, config: int, actions, damping_scale: float = 1.0) -> np.ndarray:
         """The positions after holding each of `actions` (T, 2; motor commands, rad) for one
         horizon step in configuration `config`, from x0, in this process, at rest (zero
         velocities, as every rollout start: a joint moving now may be locked in another
         configuration's context)."""
+        self.set_damping_scale(damping_scale)
         actions = np.clip(np.asarray(actions, float), self.lo, self.hi)
         x = self._step_direct(int(config), np.asarray(x0, float), actions[None])[:, -1, 0]
         x[self.nq:] = 0.0
