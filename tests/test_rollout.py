@@ -117,6 +117,20 @@ def test_selection_rule_costs_and_rollout_count(selection, start_and_actions):
         assert np.isnan(np.delete(res.predicted_xy, res.config, axis=0)).all()
 
 
+def assert_near_then_far(near, mixed, far, x0, acts, n_near):
+    """`mixed`'s rollout of the first action sequence in configuration 0: its first `n_near`
+    horizon steps are `near`'s to the bit, the rest `far`'s continued from there (and differ
+    from `near`'s). Returns the mixed rollout's states."""
+    a = np.clip(acts[:1], near.lo, near.hi)
+    want_near = near._step_direct(0, x0, a)
+    got = mixed._step_direct(0, x0, a)
+    np.testing.assert_array_equal(got[:, :n_near], want_near[:, :n_near])
+    want_far = far._step_direct(0, want_near[:, n_near - 1, 0], a[:, n_near:])
+    np.testing.assert_array_equal(got[:, n_near:], want_far)
+    assert not np.array_equal(got[:, n_near:], want_near[:, n_near:])
+    return got
+
+
 def test_second_approximation_beyond_the_first_period(start_and_actions):
     """rollout_contact_approximation_beyond_period: the first control period's steps are the
     first approximation's to the bit, the rest are the second's continued from there."""
@@ -133,14 +147,7 @@ def test_second_approximation_beyond_the_first_period(start_and_actions):
                                engine("lagged", ""))
     assert hybrid.near_horizon_steps == 2 and len(hybrid._models) == 2
     assert len(similar._models) == 1
-    x0 = similar.start_state(*start)
-    a = np.clip(acts[:1], similar.lo, similar.hi)
-    want_near = similar._step_direct(0, x0, a)
-    got = hybrid._step_direct(0, x0, a)
-    np.testing.assert_array_equal(got[:, :2], want_near[:, :2])
-    want_far = lagged._step_direct(0, want_near[:, 1, 0], a[:, 2:])
-    np.testing.assert_array_equal(got[:, 2:], want_far)
-    assert not np.array_equal(got[:, 2:], want_near[:, 2:])
+    assert_near_then_far(similar, hybrid, lagged, similar.start_state(*start), acts, 2)
 
 
 def test_coarser_time_step_beyond_the_first_period(start_and_actions):
@@ -162,16 +169,11 @@ def test_coarser_time_step_beyond_the_first_period(start_and_actions):
     assert (fine.plant_steps_per_rollout(10), mixed.plant_steps_per_rollout(10),
             coarse.plant_steps_per_rollout(10)) == (20, 11, 10)
     x0 = fine.start_state(*start)
-    a = np.clip(acts[:1], fine.lo, fine.hi)
-    want_near = fine._step_direct(0, x0, a)
-    got = mixed._step_direct(0, x0, a)
-    np.testing.assert_array_equal(got[:, :1], want_near[:, :1])
-    want_far = coarse._step_direct(0, want_near[:, 0, 0], a[:, 1:])
-    np.testing.assert_array_equal(got[:, 1:], want_far)
-    assert not np.array_equal(got[:, 1:], want_near[:, 1:])
+    got = assert_near_then_far(fine, mixed, coarse, x0, acts, 1)
     # the batch path takes each model's own number of plant steps too
     batch = RolloutEngine(mixed.scenario, processes=1, workers=2)
-    np.testing.assert_allclose(batch._step_batch(0, x0, a), got, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(batch._step_batch(0, x0, np.clip(acts[:1], fine.lo, fine.hi)),
+                               got, rtol=0, atol=1e-12)
 
 
 def test_damping_scale_resists_the_push_and_reaches_the_helpers(start_and_actions):
