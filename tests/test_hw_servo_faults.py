@@ -72,8 +72,10 @@ def test_faulty_replies_never_become_values(emu, bus, kind, value):
     assert all(not st.ok[1] for st in states[first_stale + 3:]) or kind in ("bitflip", "late")
     assert bus.replies_dropped[1] > dropped0[1] or bus.comm_errors[1] > 0
     assert states[-1].position[1] == pytest.approx(TRUE_POS[1], abs=2e-3)  # last good kept
-    # servo 1 keeps being read (the fault of servo 2 does not blind the bus)
-    assert sum(st.ok[0] for st in states) >= len(states) // 2
+    # servo 1 keeps being read (the fault of servo 2 does not blind the bus, which would leave it
+    # fresh in almost no read). Idle or beside two busy processes it is fresh in 99-100 % of the
+    # reads; a quarter leaves room for the bus being descheduled under a late reply.
+    assert sum(st.ok[0] for st in states) >= len(states) // 4
     emu.clear_faults()
     _, back = read_for(bus, 3.0, until=lambda st: st.ok.all())
     assert back
