@@ -3,6 +3,7 @@ BatchEval process; the paper's selection rule and the counts it implies."""
 
 from __future__ import annotations
 
+import dataclasses as dc
 import os
 from pathlib import Path
 
@@ -90,7 +91,6 @@ def _toy_rollout(calls):
 
 @pytest.mark.parametrize("selection", ["averages", "min_sample"])
 def test_selection_rule_costs_and_rollout_count(selection, start_and_actions):
-    import dataclasses as dc
 
     s = start_and_actions[0]
     p = dc.replace(MPPIParams.from_scenario(s), selection=selection, noise_std=0.3,
@@ -134,7 +134,6 @@ def assert_near_then_far(near, mixed, far, x0, acts, n_near):
 def test_second_approximation_beyond_the_first_period(start_and_actions):
     """rollout_contact_approximation_beyond_period: the first control period's steps are the
     first approximation's to the bit, the rest are the second's continued from there."""
-    import dataclasses as dc
 
     s, start, _, acts = start_and_actions
 
@@ -154,7 +153,6 @@ def test_coarser_time_step_beyond_the_first_period(start_and_actions):
     """rollout_time_step_beyond_period: with 0.2 s horizon steps (the paper's 2 s lookahead)
     the first period's two 0.1 s plant steps are the fine plant's to the bit, and each later
     horizon step is one 0.2 s step of a coarse plant continued from there (11 steps, not 20)."""
-    import dataclasses as dc
 
     s, start, _, acts = start_and_actions
 
