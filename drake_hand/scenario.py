@@ -718,7 +718,8 @@ def _length(name: str, value: list, n: int) -> None:
 POSITIVE_FIELDS = ("num_particles", "samples", "horizon", "cone_rays", "workers", "bits",
                    "kp", "c1", "c2", "lambda_", "sigma_mm", "spool_radius", "moment_arms",
                    "initial_std", "rollout_planar_damping", "counts_per_revolution",
-                   "torque_constant", "current_limit", "success_distance", "mass")
+                   "torque_constant", "current_limit", "success_distance", "mass",
+                   "realtime_chunks")
 POSITIVE_SUFFIXES = ("_hz", "time_step", "_period", "_duration", "timeout", "timeout_after_contact",
                      "horizon_step", "_max_mm")
 #: Fields that must be >= 0 (standard deviations, probabilities, margins, damping gains); a
@@ -897,8 +898,6 @@ def validate(s: Scenario) -> None:
                 "controller.rollout_time_step_beyond_period must divide controller.horizon_step "
                 f"and be >= controller.rollout_time_step, got {beyond} (horizon_step "
                 f"{c.horizon_step}, rollout_time_step {c.rollout_time_step})")
-    if c.workers < 1:
-        raise ScenarioError(f"controller.workers must be >= 1, got {c.workers}")
     if not 0 <= c.realtime_deadline <= 1:
         raise ScenarioError(
             f"controller.realtime_deadline must be in [0, 1] (of the period), got {c.realtime_deadline}")
@@ -909,8 +908,6 @@ def validate(s: Scenario) -> None:
     if c.rollout_damping_growth > 1 and c.rollout_object_base != "planar":
         raise ScenarioError("controller.rollout_damping_growth needs controller.rollout_object_base "
                             f"planar, got {c.rollout_object_base!r}")
-    if c.realtime_chunks < 1:
-        raise ScenarioError(f"controller.realtime_chunks must be >= 1, got {c.realtime_chunks}")
     if not 0 <= c.switch_threshold < 1:
         raise ScenarioError(f"controller.switch_threshold must be in [0, 1), got {c.switch_threshold}")
     _positive("task.success_distance", s.task.success_distance)
