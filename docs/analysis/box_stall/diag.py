@@ -6,26 +6,13 @@ the controller's phase/config, sampled through the closed loop.
 """
 import sys, json
 import numpy as np
-from drake_hand.scenario import load_scenario
-from drake_hand.experiments.generalization import draw_task, GeneralizationRanges
-from drake_hand.experiments.trial import build_trial_diagram, _seeded
-from drake_hand.station.brakes import StationSimulator
 from drake_hand.station.station import station_plant
-from drake_hand.station.world import sample_world
+from tuning_trial import start_closed_loop
 
 seed = int(sys.argv[1]); T = float(sys.argv[2])
 over = dict(a.split("=") for a in sys.argv[3:])
-assert seed < 10000
-s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
-s.estimator.sensing = "proximity"
-s = _seeded(s, seed)
-world = sample_world(s.world, seed)
-for k, v in over.items():
-    world[k] = float(v)
+task, world, parts, sim = start_closed_loop(seed, world_overrides={k: float(v) for k, v in over.items()})
 print("task", task, "world", {k: world[k] for k in ("table_friction", "pad_friction", "object_mass", "object_scale")})
-parts = build_trial_diagram(s, world=world)
-sim = StationSimulator(parts.diagram, s)
-sim.initialize()
 root = sim.context
 P = lambda n: parts.diagram.GetOutputPort(n)
 plant = station_plant(parts.station)

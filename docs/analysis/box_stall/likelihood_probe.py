@@ -14,22 +14,10 @@ import sys
 import numpy as np
 
 from drake_hand.estimation.pf_core import beam_log_likelihood, validate_readings
-from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
-from drake_hand.experiments.trial import _seeded, build_trial_diagram
-from drake_hand.scenario import load_scenario
-from drake_hand.station.brakes import StationSimulator
-from drake_hand.station.world import sample_world
+from tuning_trial import start_closed_loop
 
 seed, T = int(sys.argv[1]), float(sys.argv[2])
-assert seed < 10000, "tuning seeds only"
-s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
-s.estimator.sensing = "proximity"
-s = _seeded(s, seed)
-if len(sys.argv) > 3:
-    s.estimator.calibration = sys.argv[3]
-parts = build_trial_diagram(s, world=sample_world(s.world, seed))
-sim = StationSimulator(parts.diagram, s)
-sim.initialize()
+_, _, parts, sim = start_closed_loop(seed, calibration=sys.argv[3] if len(sys.argv) > 3 else None)
 root = sim.context
 station = parts.station
 station_context = station.GetMyContextFromRoot(root)
