@@ -2,11 +2,13 @@
 i.e. fiducial-like): ports, the approach phase, and MPPI near the goal."""
 
 import dataclasses as dc
+import threading
+import time
 
 import numpy as np
 import pytest
 
-from drake_hand.control.controller import PHASE_MPPI, HybridMPPIController
+from drake_hand.control.controller import PHASE_MPPI, ControllerState, HybridMPPIController
 from drake_hand.experiments.wiring import ClosedLoop, mid_task_state
 
 
@@ -32,8 +34,6 @@ def test_stall_rule_counts_shortfalls_and_sets_aside(scenario):
     """Constructed decisions: a plan predicting 3 mm toward the goal while the estimate moves
     0.5 mm counts as a shortfall; the third in a row sets the configuration aside and resets
     the count; a decision that delivers its prediction resets it; 0 turns the rule off."""
-    from drake_hand.control.controller import ControllerState
-
     c = HybridMPPIController(scenario, workers=1)
     goal = np.asarray(scenario.object.goal_xy, float)
     s = ControllerState()
@@ -64,8 +64,6 @@ def test_rollout_damping_grows_on_shortfalls_and_shrinks_back(scenario):
     """controller.rollout_damping_growth: each decision whose plan fell short multiplies the
     rollouts' damping scale (capped), each that did not divides it (floored at 1); the scale
     reaches the rollouts with the decision's input; off (1) it stays 1."""
-    from drake_hand.control.controller import ControllerState
-
     ctrl = dc.replace(scenario.controller, rollout_damping_growth=1.5, rollout_damping_max_scale=3.0)
     c = HybridMPPIController(dc.replace(scenario, controller=ctrl), rollouts=_ToyRollouts())
     goal = np.asarray(scenario.object.goal_xy, float)
@@ -171,8 +169,6 @@ class _GatedRollouts(_ToyRollouts):
     """The toy, but each batch waits until the test opens the gate (a slow decision)."""
 
     def __init__(self):
-        import threading
-
         self.gate = threading.Event()
 
     def run(self, x0, idx, acts, damping_scale=1.0):
@@ -282,8 +278,6 @@ class _SlowRollouts(_ToyRollouts):
     """The toy, each batch taking most of a control period (a loaded machine)."""
 
     def run(self, x0, idx, acts, damping_scale=1.0):
-        import time
-
         time.sleep(0.15)
         return super().run(x0, idx, acts)
 
@@ -310,8 +304,6 @@ def test_realtime_decisions_stop_sampling_at_the_deadline(scenario):
 
 
 def test_background_decisions_need_next_period_latency(scenario):
-    import pytest
-
     s = dc.replace(scenario, controller=dc.replace(scenario.controller, latency="instant"))
     with pytest.raises(ValueError, match="latency"):
         HybridMPPIController(s, rollouts=_ToyRollouts(), decisions="realtime")
