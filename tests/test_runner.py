@@ -113,6 +113,28 @@ def test_experiment_workers_then_resume(tmp_path):
     assert rebuilt["modes"] == summary["modes"]
 
 
+def test_scenario_text_runs_the_scenario_its_file_twin_runs(tmp_path):
+    """`--scenario-text` on top of a file gives the scenario (and hash) of the file that spells
+    the same fields out: a rerun that way resumes the file's trial; other text runs anew."""
+    def run(*extra):
+        r = subprocess.run([sys.executable, "-m", "drake_hand.cli", "experiment", "--sensing",
+                            "fiducial", "--seeds", "10000:10001", "--duration", "0.3",
+                            "--no-replays", "--out", str(tmp_path), *extra],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr[-3000:]
+        return r.stderr
+
+    run("--scenario", "diagrams/still_contact.yaml")
+    assert "1 already done, 0 to run" in run(
+        "--scenario", "diagrams/default.yaml",
+        "--scenario-text", "{estimator: {still_contact_mm: 4.0}}")
+    assert "0 already done, 1 to run" in run(
+        "--scenario", "diagrams/default.yaml",
+        "--scenario-text", "{estimator: {still_contact_mm: 3.0}}")
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert "still_contact_mm: 3.0" in json.dumps(summary)
+
+
 def test_bad_seeds_option_is_one_line(tmp_path):
     r = subprocess.run([sys.executable, "-m", "drake_hand.cli", "experiment", "--seeds",
                         "later", "--out", str(tmp_path)], capture_output=True, text=True,

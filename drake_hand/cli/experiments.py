@@ -127,6 +127,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         simulation_nice: int = typer.Option(SIMULATION_NICE, help="With --realtime: raise the nice value of the thread that runs the simulated station and the estimator by this much once the rollout helpers run, so the helpers get the cores first; with --hardware --emulated, of the emulator's physics thread (docs/controller.md; 0: equal priorities)."),
         emulated: bool = typer.Option(False, "--emulated", help="With --hardware: no hand; emulated servos and board (moved by the simulated station) and the driver in this process on LCM memq://. Ends on success, judged by the emulator's physics."),
         calibration: Optional[Path] = typer.Option(None, help="A ToF calibration (`drake-hand calibrate --out`): its estimator.tof_offset_mm and estimator.cone_half_angle_deg on top of the scenario."),
+        scenario_text: Optional[str] = typer.Option(None, help=SCENARIO_TEXT_HELP),
     ):
         """Run the paper's task once: approach, then MPPI moves the object to the goal."""
         check_number("--seed", seed, minimum=0)
@@ -134,7 +135,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         check_number("--simulation-nice", simulation_nice, minimum=0)
         check_writable("--json", json_out)
         check_writable("--html", html)
-        s = load_scenario_or_exit(scenario, calibration=calibration)
+        s = load_scenario_or_exit(scenario, scenario_text, calibration=calibration)
         if sensing is not None:
             s.estimator.sensing = sensing.value
         from drake_hand.control.controller import DECISION_MODES
@@ -186,6 +187,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         workers: int = typer.Option(1, help="Local worker processes (each builds its own Diagram)."),
         cluster: Optional[str] = typer.Option(None, help="Dask scheduler address (tcp://host:8786): run the trials on that cluster."),
         duration: Optional[float] = typer.Option(None, help="Stop each trial after this much simulated time (s); for smoke tests."),
+        scenario_text: Optional[str] = typer.Option(None, help=SCENARIO_TEXT_HELP),
     ):
         """The paper's experiment: trials per mode, Table I with intervals, tests, figures.
 
@@ -195,12 +197,12 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
 
         check_number("--trials", trials, minimum=1)
         check_writable("--out", out, directory=True)
-        s = load_scenario_or_exit(scenario)
+        s = load_scenario_or_exit(scenario, scenario_text)
         modes, seed_set = _check_run_options(sensing, seeds, trials, workers, duration)
         out.mkdir(parents=True, exist_ok=True)
         jobs = make_jobs(s, modes, seed_set, out, replays=replays, max_time=duration)
         _run_and_report(jobs, s, seed_set, modes, out, workers, cluster, duration,
-                        str(scenario or "diagrams/default.yaml"), "experiment",
+                        _label(scenario or "diagrams/default.yaml", scenario_text), "experiment",
                         goal_xy=s.object.goal_xy)
 
     @app.command()
@@ -215,6 +217,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         workers: int = typer.Option(1, help="Local worker processes."),
         cluster: Optional[str] = typer.Option(None, help="Dask scheduler address."),
         duration: Optional[float] = typer.Option(None, help="Stop each trial after this much simulated time (s)."),
+        scenario_text: Optional[str] = typer.Option(None, help=SCENARIO_TEXT_HELP),
     ):
         """The generalization benchmark: an object (cylinder or box), its mass, a start and a
         goal drawn per seed from stated ranges; success with its interval, pose error, and
@@ -223,7 +226,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         from drake_hand.scenario import ScenarioError, default_scenario_path
 
         base_path = scenario or default_scenario_path().parent / "realistic.yaml"
-        s = load_scenario_or_exit(base_path)
+        s = load_scenario_or_exit(base_path, scenario_text)
         try:
             r = load_ranges(ranges)
         except ScenarioError as e:
@@ -238,7 +241,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
             typer.echo(f"error: a drawn task is invalid: {e} (check --ranges)", err=True)
             raise typer.Exit(2)
         _run_and_report(jobs, s, seed_set, modes, out, workers, cluster, duration,
-                        str(base_path), "generalization benchmark")
+                        _label(base_path, scenario_text), "generalization benchmark")
 
 
 def _register_report(app: typer.Typer) -> None:
@@ -289,6 +292,9 @@ def _register_compare(app: typer.Typer) -> None:
         write_json(json_out, r)
 
 
+SCENARIO_TEXT_HELP = ("YAML text of scenario fields on top of the scenario file, as Drake's "
+                      "hardware_sim --scenario_text, e.g. '{estimator: {still_contact_mm: 4}}'; "
+                      "checked like a file (trial files record the merged scenario's hash, summary.json the text).")
 SEEDS_HELP = ("tuning (seeds 0-999: for choosing anything), evaluation (from 10000: for "
               "reported results only) or A:B (seeds A..B-1; then --trials is ignored).")
 
@@ -314,6 +320,11 @@ def _check_run_options(sensing, seeds, trials, workers, duration):
         typer.echo(f"error: --duration must be > 0, got {duration}", err=True)
         raise typer.Exit(2)
     return modes, seed_set
+
+
+def _label(scenario, scenario_text: str | None) -> str:
+    """How a run names its scenario: the file, and the text on top of it if any."""
+    return f"{scenario} + {scenario_text}" if scenario_text else str(scenario)
 
 
 def _run_and_report(jobs, scenario, seed_set, modes, out, workers, cluster, duration,
