@@ -153,3 +153,23 @@ def test_replay_legend():
     assert all(label in page for label in labels)
     assert "ground truth" in labels[0] and "rgb(26,191,51)" in page  # the green object
     assert "proximity, seed 10000 (evaluation): success" in page and "2.5 mm" in page
+
+
+def test_bench_marks_the_rounds_a_slowed_machine_ran_and_keeps_every_decision():
+    """The speed probe beside each round names the rounds run while the machine was slowed
+    (above SLOW_PROBE_RATIO x the run's fastest probe); the usual-speed figures leave exactly
+    those out, while the JSON's all-rounds figures keep them."""
+    from drake_hand.experiments.bench import _machine_speed
+    from drake_hand.experiments.machine import cpu_steal_jiffies, speed_probe_ms
+
+    probes = [10.0, 12.4, 31.0, 10.5, 25.0, 11.0]
+    ms = [150.0, 160.0, 420.0, 155.0, 380.0, 165.0]
+    r = _machine_speed(probes, ms, (100, 10_000), (150, 20_000))
+    assert r["slowed_rounds"] == 2 and r["speed_probe_ms_min"] == 10.0
+    assert r["decision_ms_median_usual_speed"] == 157.5  # 150, 155, 160, 165
+    assert r["decision_ms_p95_usual_speed"] < 170 < max(ms)
+    assert r["cpu_steal_fraction"] == 50 / 10_000
+    assert _machine_speed(probes, ms, None, None)["cpu_steal_fraction"] is None
+    assert speed_probe_ms() > 0
+    steal, total = cpu_steal_jiffies() or (0, 1)
+    assert 0 <= steal <= total

@@ -26,7 +26,8 @@ from drake_hand.control.controller import HybridMPPIController
 from drake_hand.control.mppi import MPPIParams
 from drake_hand.control.rollout import BRAKE_CONFIGS, RolloutEngine
 from drake_hand.estimation.particle_filter import ParticleFilterEstimator
-from drake_hand.experiments.machine import machine_info
+from drake_hand.experiments.machine import (SLOW_PROBE_RATIO, cpu_steal_jiffies, machine_info,
+                                             speed_probe_ms)
 from drake_hand.experiments.pf_reference import sensor_update_dense
 from drake_hand.experiments.wiring import held_station, mid_task_state
 from drake_hand.hand.grasp import preset_grasp
@@ -304,11 +305,13 @@ def bench_mppi(scenario, repeats: int = 5, start_xs=START_XS, fidelity: bool = T
     timers = {name: _Timer(s, starts, **options[name]) for name, s in designs.items()}
     for t in timers.values():
         t.decide(0, record=False)  # helper processes start, caches fill
+    probes, steal_before = [], cpu_steal_jiffies()
     for r in range(repeats):
         for i in range(len(starts)):
+            probes.append(speed_probe_ms())  # the machine's speed at this round
             for name in (list(timers) if r % 2 == 0 else list(timers)[::-1]):
                 timers[name].decide(i)
-    load_after = os.getloadavg()
+    load_after, steal_after = os.getloadavg(), cpu_steal_jiffies()
     res = {}
     new, base = timers["new"], timers["baseline"]
     res["decision_ms_median"] = float(np.median(new.ms))
@@ -324,6 +327,7 @@ def bench_mppi(scenario, repeats: int = 5, start_xs=START_XS, fidelity: bool = T
     res["decisions_timed"] = len(new.ms)
     res["decision_ms_all"] = new.ms
     res["baseline_decision_ms_all"] = base.ms
+    res.update(_machine_speed(probes, new.ms, steal_before, steal_after))
     for name, t in timers.items():
         if name not in ("new", "baseline"):
             res.setdefault("variants", {})[name] = {
@@ -339,6 +343,10 @@ def bench_mppi(scenario, repeats: int = 5, start_xs=START_XS, fidelity: bool = T
          f"{res['decision_ms_p95']:.0f} p95 ({res['lookahead_s']:.1f} s lookahead); baseline "
          f"{res['baseline_decision_ms_median']:.0f} ms ({res['baseline']['lookahead_s']:.1f} s): "
          f"speedup {res['speedup_vs_baseline']:.2f}x; load {load_before[0]:.2f}")
+    echo(f"machine speed: {res['slowed_rounds']} of {len(probes)} rounds slowed (speed probe "
+         f"above {SLOW_PROBE_RATIO}x its fastest {res['speed_probe_ms_min']:.1f} ms, at most "
+         f"{max(probes) / res['speed_probe_ms_min']:.1f}x); steal "
+         f"{100 * (res['cpu_steal_fraction'] or 0):.1f} % of CPU time")
     if fidelity:
         cache_nominal, cache_wedged = {}, {}
         wedged_sc, wedged_start = _wedged_case(scenario)
@@ -372,6 +380,24 @@ def bench_mppi(scenario, repeats: int = 5, start_xs=START_XS, fidelity: bool = T
     res["environment"] = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OMP_WAIT_POLICY")}
     res["machine"] = machine_info()
     return res
+
+
+def _machine_speed(probes, decision_ms, steal_before, steal_after) -> dict:
+    """How fast the machine ran at each round (`speed_probe_ms`, one before each start's
+    decisions), the rounds it ran slowed (probe above SLOW_PROBE_RATIO x the run's fastest),
+    the new design's decisions in the other rounds (reported beside the figures over all of
+    them, never instead), and the hypervisor's steal share of the CPU time over the timing."""
+    probes = np.asarray(probes, dtype=float)
+    ms = np.asarray(decision_ms, dtype=float)
+    usual = probes <= SLOW_PROBE_RATIO * probes.min()
+    steal = None
+    if steal_before and steal_after and steal_after[1] > steal_before[1]:
+        steal = (steal_after[0] - steal_before[0]) / (steal_after[1] - steal_before[1])
+    return {"speed_probe_ms_all": probes.tolist(), "speed_probe_ms_min": float(probes.min()),
+            "slowed_rounds": int((~usual).sum()),
+            "decision_ms_median_usual_speed": float(np.median(ms[usual])),
+            "decision_ms_p95_usual_speed": float(np.percentile(ms[usual], 95)),
+            "cpu_steal_fraction": steal}
 
 
 def _start_json(start) -> dict:

@@ -8,6 +8,7 @@ import hashlib
 import os
 import platform
 import subprocess
+import time
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -45,6 +46,33 @@ def _machine_info() -> dict:
         "hostname": platform.node(),
         **git_commit(),
     }
+
+
+#: The speed probe's work: a pure-Python loop (about 10 ms on the family-26 VM at its usual speed).
+SPEED_PROBE_N = 1_000_000
+#: A probe slower than this times the run's fastest marks the machine as slowed at that moment.
+SLOW_PROBE_RATIO = 1.25
+
+
+def speed_probe_ms() -> float:
+    """Wall time (ms) of a fixed pure-Python loop: how fast the machine runs right now.
+    On the shared VMs the same code runs up to 2.5x slower for minutes at a time while the
+    load average stays near 0 and /proc/stat shows almost no steal time, so neither says
+    when a timing was taken in such a spell; timed beside each measurement, this does."""
+    t0 = time.perf_counter()
+    sum(range(SPEED_PROBE_N))
+    return (time.perf_counter() - t0) * 1e3
+
+
+def cpu_steal_jiffies() -> tuple[int, int] | None:
+    """(steal, total) jiffies of all CPUs from /proc/stat, or None where it cannot be read;
+    two readings' differences give the share of CPU time the hypervisor took."""
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+        values = [int(v) for v in fields]
+    except (OSError, ValueError, IndexError):
+        return None
+    return (values[7] if len(values) > 7 else 0), sum(values[:8])
 
 
 def git_commit() -> dict:
