@@ -68,7 +68,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_hand.control.mppi import HybridMPPI, MPPIParams, shift
-from drake_hand.control.rollout import BRAKE_CONFIGS, NUM_CONFIGS, RolloutEngine
+from drake_hand.control.rollout import (BRAKE_CONFIGS, CONTACT_TOLERANCE, NUM_CONFIGS,
+                                        RolloutEngine)
 from drake_hand.hand.grasp import (
     approach_sequence,
     motor_angles_for,
@@ -192,7 +193,7 @@ class HybridMPPIController(LeafSystem):
                  workers: int | None = None, skip_approach: bool = False,
                  stage_settle: float = 0.4,
                  close_rate: float = 0.25, close_timeout: float = 3.0,
-                 contact_tolerance: float = 0.001, decisions: str = "inline"):
+                 contact_tolerance: float = CONTACT_TOLERANCE, decisions: str = "inline"):
         super().__init__()
         self._scenario = scenario
         c = scenario.controller

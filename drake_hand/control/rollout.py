@@ -81,11 +81,16 @@ def rollout_planar_damping(scenario: Scenario) -> np.ndarray:
     return damping
 
 
+#: m: a fingertip pad this close to the object's surface (or inside it) touches it, for the
+#: rollout cost's contact term and for the approach's close step (controller.py).
+CONTACT_TOLERANCE = 0.001
+
+
 class RolloutEngine:
     """Runs batches of rollouts of the rollout Diagram (see the module docstring)."""
 
     def __init__(self, scenario: Scenario, workers: int | None = None,
-                 contact_tolerance: float = 0.001, processes: int | None = None,
+                 contact_tolerance: float = CONTACT_TOLERANCE, processes: int | None = None,
                  local: bool | None = None, allocator: str | None = None):
         """processes: P (default controller.rollout_processes). local: this process computes
         part 0 itself (default: only when P = 1, i.e. no helpers at all); False with P = 1

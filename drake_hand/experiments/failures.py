@@ -22,11 +22,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_hand.experiments.metrics import LOST_ERROR
+
 CAUSES = ("success", "no_contact", "estimate_lost", "controller_overshoot",
           "controller_stalled", "controller_other")
 
 
-def failure_cause(result: dict, lost_mm: float = 10.0, window_s: float = 3.0,
+def failure_cause(result: dict, lost_mm: float = LOST_ERROR * 1e3, window_s: float = 3.0,
                   stall_mm: float = 3.0, stall_window_s: float = 10.0) -> str:
     if result["success"]:
         return "success"
