@@ -48,20 +48,36 @@ def _machine_info() -> dict:
     }
 
 
-#: The speed probe's work: a pure-Python loop (about 10 ms on the family-26 VM at its usual speed).
+#: The speed probe's work per CPU: a pure-Python loop (13-15 ms on the family-26 VM at its usual
+#: speed).
 SPEED_PROBE_N = 1_000_000
 #: A probe slower than this times the run's fastest marks the machine as slowed at that moment.
 SLOW_PROBE_RATIO = 1.25
 
 
 def speed_probe_ms() -> float:
-    """Wall time (ms) of a fixed pure-Python loop: how fast the machine runs right now.
-    On the shared VMs the same code runs up to 2.5x slower for minutes at a time while the
-    load average stays near 0 and /proc/stat shows almost no steal time, so neither says
-    when a timing was taken in such a spell; timed beside each measurement, this does."""
-    t0 = time.perf_counter()
-    sum(range(SPEED_PROBE_N))
-    return (time.perf_counter() - t0) * 1e3
+    """Wall time (ms) of a fixed pure-Python loop on the slowest of this process's CPUs (run
+    pinned to each in turn): how fast the machine runs right now. On the shared VMs the same
+    code runs up to 2.5x slower for minutes at a time, on one virtual CPU or both, while the
+    load average stays near 0 and /proc/stat shows almost no steal time, so neither says when
+    a timing was taken in such a spell; timed beside each measurement, this does."""
+    def once() -> float:
+        t0 = time.perf_counter()
+        sum(range(SPEED_PROBE_N))
+        return (time.perf_counter() - t0) * 1e3
+
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return once()
+    times = []
+    try:
+        for cpu in cpus:
+            os.sched_setaffinity(0, {cpu})
+            times.append(once())
+    finally:
+        os.sched_setaffinity(0, cpus)
+    return max(times)
 
 
 def cpu_steal_jiffies() -> tuple[int, int] | None:
