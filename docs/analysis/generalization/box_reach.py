@@ -17,45 +17,35 @@ table-friction load between successful and failed boxes. Reads trial files only;
         docs/results/servo_current/eval_gen_base
 """
 
-import json
 import sys
-from pathlib import Path
 
 import numpy as np
-from scipy.stats import fisher_exact, mannwhitneyu
+from scipy.stats import fisher_exact
 
 from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
 from drake_hand.hand.grasp import JOINT_UPPER_LIMIT, approach_overlaps, approach_stages, preset_grasp
 from drake_hand.scenario import load_scenario
+from table_friction_load import _mwu, load_rows  # this folder's script: the trials' rows
 
-G = 9.81
 AT_LIMIT = 0.02  # rad
 
 
 def main(run_dirs):
     base = load_scenario("diagrams/realistic.yaml")
-    rows = []
-    for run_dir in run_dirs:
-        for f in sorted(Path(run_dir, "trials").glob("*.json")):
-            d = json.loads(f.read_text())
-            if d["task"]["shape"] != "box":
-                continue
-            sc, task = draw_task(base, GeneralizationRanges(), d["seed"])
-            assert np.allclose(task["start_xy"], d["task"]["start_xy"]), d["seed"]
-            q = preset_grasp(sc)
-            far = 0 if task["start_xy"][0] < 0 else 3  # the left finger pushes toward +x
-            hook = bool(np.all(q[far + 1: far + 3] >= JOINT_UPPER_LIMIT - AT_LIMIT))
-            (deepest,) = approach_overlaps(sc, [approach_stages(q)])
-            w = d["world"]
-            rows.append(dict(seed=d["seed"], success=bool(d["success"]), hook=hook,
-                             deepest_mm=deepest * 1e3,
-                             load=w["table_friction"] * w["object_mass"] * G,
-                             lost=bool(d.get("estimate_lost"))))
-            r = rows[-1]
-            print(f"seed {r['seed']}: {'success' if r['success'] else 'failed '}  hook at the "
-                  f"limits {'yes' if hook else 'no '}  deepest overlap {r['deepest_mm']:5.1f} mm"
-                  f"  load {r['load']:.2f} N{'  (estimate lost)' if r['lost'] else ''}",
-                  flush=True)
+    rows = [r for r in load_rows(run_dirs) if r["shape"] == "box"]
+    for r in rows:
+        sc, task = draw_task(base, GeneralizationRanges(), r["seed"])
+        far_face_mm = (abs(task["start_xy"][0]) + task["size_m"][0] / 2) * 1e3
+        assert task["shape"] == "box" and np.isclose(far_face_mm, r["far_face_mm"]), r["seed"]
+        q = preset_grasp(sc)
+        far = 0 if task["start_xy"][0] < 0 else 3  # the left finger pushes toward +x
+        r["hook"] = bool(np.all(q[far + 1: far + 3] >= JOINT_UPPER_LIMIT - AT_LIMIT))
+        (deepest,) = approach_overlaps(sc, [approach_stages(q)])
+        r["deepest_mm"] = deepest * 1e3
+        print(f"seed {r['seed']}: {'success' if r['success'] else 'failed '}  hook at the "
+              f"limits {'yes' if r['hook'] else 'no '}  deepest overlap {r['deepest_mm']:5.1f} mm"
+              f"  load {r['load']:.2f} N{'  (estimate lost)' if r['lost'] else ''}",
+              flush=True)
     ok = np.array([r["success"] for r in rows])
     hook = np.array([r["hook"] for r in rows])
     table = [[int((ok & hook).sum()), int((~ok & hook).sum())],
@@ -64,10 +54,7 @@ def main(run_dirs):
           f"otherwise {table[1][0]}/{sum(table[1])}; Fisher's exact p = "
           f"{fisher_exact(table).pvalue:.2g}")
     for key in ("deepest_mm", "load"):
-        a = [r[key] for r in rows if r["success"]]
-        b = [r[key] for r in rows if not r["success"]]
-        print(f"{key}: successful median {np.median(a):.3g}, failed median {np.median(b):.3g}; "
-              f"Mann-Whitney p = {mannwhitneyu(a, b).pvalue:.2g}")
+        print(_mwu(rows, key))
     for cls in (True, False):
         sub = [r for r in rows if r["hook"] == cls]
         lo = [r for r in sub if r["load"] < 0.5]
