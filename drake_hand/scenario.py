@@ -336,6 +336,15 @@ class ControllerConfig:
     # stalled configuration forever under the 25 % rule. 0 turns the rule off (the paper).
     stall_decisions: int = 3
     stall_shortfall: float = 0.001
+    # Push-force boost (beyond the paper; 1 = off): after `push_boost_decisions` decisions in a
+    # row whose plan fell short of its predicted progress by more than `stall_shortfall`, the
+    # controller raises the servos' Goal Current to `push_boost` times servo.current_limit
+    # (its `motor_current_factor` output; at most servo.current_boost_max) and keeps it there
+    # until the estimate is within `push_boost_release` (m) of the goal. The rollouts keep the
+    # nominal current. A heavy or grippy object then gets the force a push needs to start.
+    push_boost: float = 1.0
+    push_boost_decisions: int = 3
+    push_boost_release: float = 0.01
     # Adaptive rollout resistance (beyond the paper; 1 = off): after each decision whose plan
     # fell short of its predicted progress by more than `stall_shortfall`, the rollouts' planar
     # damping is multiplied by `rollout_damping_growth` (at most `rollout_damping_max_scale`
@@ -869,6 +878,11 @@ def validate(s: Scenario) -> None:
     if c.stall_decisions < 0:
         raise ScenarioError(f"controller.stall_decisions must be >= 0, got {c.stall_decisions}")
     _positive("controller.stall_shortfall", c.stall_shortfall)
+    if not (math.isfinite(c.push_boost) and 1.0 <= c.push_boost <= s.servo.current_boost_max):
+        raise ScenarioError(f"controller.push_boost = {c.push_boost!r}: must be in [1, "
+                            f"servo.current_boost_max = {s.servo.current_boost_max!r}]")
+    _positive("controller.push_boost_decisions", c.push_boost_decisions)
+    _positive("controller.push_boost_release", c.push_boost_release)
     _one_of("controller.rollout_contact_approximation", c.rollout_contact_approximation,
             ("sap", "similar", "lagged"))
     _one_of("controller.approach_path", c.approach_path, ("distal_first", "least_overlap"))

@@ -22,7 +22,7 @@ def test_ports(scenario):
             for i in range(c.num_output_ports()) if c.get_output_port(i).get_data_type().name
             == "kVectorValued"}
     assert outs == {"motor_position_command": 2, "brake_command": 6,
-                    "predicted_object_displacement": 2}
+                    "motor_current_factor": 2, "predicted_object_displacement": 2}
     diag = c.GetOutputPort("diagnostics").Eval(c.CreateDefaultContext())
     assert diag.phase == 0 and diag.config == -1 and diag.t_contact == -1.0
     ctx = c.CreateDefaultContext()
@@ -58,6 +58,51 @@ def test_stall_rule_counts_shortfalls_and_sets_aside(scenario):
     for _ in range(5):
         s.predicted_dxy = np.array([0.003, 0.0])
         assert off._update_stall(s, xy) is False
+
+
+def test_push_boost_raises_the_current_after_shortfalls_and_releases_near_the_goal(scenario):
+    """controller.push_boost = 2: the motor_current_factor output is 1 until three decisions
+    in a row fall short, then 2 through a decision that delivers (a push that started), back
+    to 1 within push_boost_release of the goal; off (1), it never rises."""
+    scenario.servo.current_boost_max = 2.0
+    scenario.controller.push_boost = 2.0
+    c = HybridMPPIController(scenario, workers=1)
+    ctx = c.CreateDefaultContext()
+    goal = np.asarray(scenario.object.goal_xy, float)
+    s = c.get_state(ctx)
+
+    def factor(controller, context):  # the output for the state as updated in place
+        context.get_mutable_abstract_state(0).set_value(s)
+        return list(controller.GetOutputPort("motor_current_factor").Eval(context))
+
+    xy = goal - [0.04, 0.0]
+    c._update_stall(s, xy)
+    factors = []
+    for step in (0.0, 0.0, 0.0, 0.003, 0.0):  # three stalls, a delivered push, a stall
+        s.predicted_dxy = np.array([0.003, 0.0])
+        xy = xy + [step, 0.0]
+        c._update_stall(s, xy)
+        factors.append(factor(c, ctx)[0])
+    assert factors == [1.0, 1.0, 2.0, 2.0, 2.0] and s.boosted_decisions == 3
+    s.predicted_dxy = np.array([0.003, 0.0])
+    c._update_stall(s, goal - [0.005, 0.0])  # within 10 mm of the goal
+    assert factor(c, ctx) == [1.0, 1.0]
+    off = HybridMPPIController(dc.replace(scenario, controller=dc.replace(
+        scenario.controller, push_boost=1.0)), workers=1)
+    ctx = off.CreateDefaultContext()
+    s = off.get_state(ctx)
+    for _ in range(5):
+        s.predicted_dxy = np.array([0.003, 0.0])
+        off._update_stall(s, xy)
+    assert factor(off, ctx) == [1.0, 1.0] and s.boosted_decisions == 0
+
+
+def test_push_boost_above_the_servo_maximum_is_refused(scenario):
+    from drake_hand.scenario import ScenarioError, validate
+
+    scenario.controller.push_boost = 2.0
+    with pytest.raises(ScenarioError, match=r"controller.push_boost = 2.0.*current_boost_max"):
+        validate(scenario)
 
 
 def test_rollout_damping_grows_on_shortfalls_and_shrinks_back(scenario):

@@ -32,11 +32,12 @@ def rig(tmp_path):
     board.stop()
 
 
-def command(motor=(0.0, 0.0), brakes=(0,) * 6):
+def command(motor=(0.0, 0.0), brakes=(0,) * 6, current_factor=(1.0, 1.0)):
     c = hand_command_t()
     c.utime = 42
     c.motor_position = [float(x) for x in motor]
     c.brake = [bool(b) for b in brakes]
+    c.motor_current_factor = [float(x) for x in current_factor]
     return c.encode()
 
 
@@ -82,6 +83,45 @@ def test_command_goes_out_and_status_reflects_it(rig):
     assert list(s.tof_range_mm) == [10, 20, 30, 40, 50, 60, 70, 255] and s.tof_status[7] == 7
     assert s.last_command_utime == 42 and s.fault_text == ""
     assert servos.servos[1].get("operating_mode") == 5
+
+
+def test_goal_current_factor_written_clamped_and_nominal_in_safe_state(tmp_path):
+    """With servo.current_boost_max = 2 the Current Limit register is 2 x current_limit and the
+    Goal Current follows the command's factor, clamped to [1, 2] and flagged; the safe state
+    and a refused (non-finite) factor leave the nominal current."""
+    servos = ServoEmulator(ids=(1, 2), link_path=tmp_path / "dxl").start()
+    board = BoardEmulator(link_path=tmp_path / "board").start()
+    cfg = HardwareConfig(dynamixel_port=servos.path, board_port=board.path,
+                         servo_timeout_ms=50.0, safe_brakes=SAFE)
+    lc = lcm.LCM("memq://")
+    servo = ServoConfig(position_limits=[0.0, 6.0], current_limit=0.3, current_boost_max=2.0)
+    drv = HandDriver(cfg, lc, servo=servo)
+    nominal, boosted = round(0.3 / 2.69e-3), round(0.6 / 2.69e-3)
+    try:
+        drv.start()
+        goal = lambda: [servos.servos[i].get("goal_current") for i in (1, 2)]
+        assert [servos.servos[i].get("current_limit") for i in (1, 2)] == [boosted] * 2
+        assert goal() == [nominal] * 2
+        assert run_for(drv, lc, 1.0, command(current_factor=(2.0, 1.5)),
+                       until=lambda s: list(s.motor_current_factor) == [2.0, 1.5])
+        assert goal() == [boosted, round(0.45 / 2.69e-3)]
+        assert list(drv.last_status.current_factor_clamped) == [False, False]
+        assert run_for(drv, lc, 1.0, command(current_factor=(5.0, 0.0)),
+                       until=lambda s: list(s.current_factor_clamped) == [True, True])
+        assert goal() == [boosted, nominal] and list(drv.last_status.motor_current_factor) == [2, 1]
+        assert run_for(drv, lc, 1.0, command(current_factor=(2.0, 2.0)),
+                       until=lambda s: list(s.motor_current_factor) == [2.0, 2.0])
+        rejected = drv.commands_rejected
+        lc.publish(cfg.command_channel, command(current_factor=(float("nan"), 2.0)))
+        drv.step()
+        assert drv.commands_rejected == rejected + 1
+        assert "motor_current_factor" in drv.last_rejection
+        assert run_for(drv, lc, 1.5, None, until=lambda s: s.safe_state)
+        assert goal() == [nominal] * 2 and list(drv.last_status.motor_current_factor) == [1, 1]
+    finally:
+        drv.shutdown()
+        servos.stop()
+        board.stop()
 
 
 def test_status_rate_is_30hz(rig):

@@ -43,6 +43,10 @@ class FakeServos:
         self.goals.append(np.asarray(q, float).copy())
         return True
 
+    def write_goal_currents(self, units):
+        self.goal_currents = list(units)
+        return True
+
     def take_reconnected(self):
         return False
 
@@ -97,6 +101,7 @@ def command(motor=(1.0, 2.0), brakes=(0,) * 6, utime=42):
     c.utime = utime
     c.motor_position = [float(x) for x in motor]
     c.brake = [bool(b) for b in brakes]
+    c.motor_current_factor = [1.0, 1.0]
     return c.encode()
 
 

@@ -30,7 +30,8 @@ def test_same_hand_ports_as_simulated_station(scenario):
     assert hw.get_name() == "hand_station"
     hw_in, hw_out = port_names(hw)
     hand = lambda names: {n for n in names if n.startswith("hand.")}
-    assert hw_in == hand(sim_in) == {"hand.motor_position_command", "hand.brake_command"}
+    assert hw_in == hand(sim_in) == {"hand.motor_position_command", "hand.brake_command",
+                                     "hand.motor_current_factor"}
     assert hand(hw_out) - set(HARDWARE_ONLY_PORTS) == hand(sim_out)
     assert not any(n.startswith("sim.") for n in hw_in | hw_out)
     for name in hand(sim_out):
@@ -99,12 +100,17 @@ def test_decodes_status_and_encodes_commands(scenario):
     r.advance(0.05)
     np.testing.assert_allclose(r.commands[-1].motor_position, [1.0, 2.0])
     assert list(r.commands[-1].brake) == [False, True, False, True, False, True]
+    assert list(r.commands[-1].motor_current_factor) == [1.0, 1.0]  # unconnected: nominal
+    r.station.GetInputPort("hand.motor_current_factor").FixValue(r.ctx, [2.0, float("nan")])
+    r.advance(0.05)
+    assert list(r.commands[-1].motor_current_factor) == [2.0, 1.0]
     assert "fresh" in describe_status(r.station, r.ctx)
 
 
 def test_stale_status_holds_motors_and_engages_brakes(scenario):
     r = Rig(scenario, status_max_age=0.2)
     r.command([3.0, 4.0], [0] * 6)
+    r.station.GetInputPort("hand.motor_current_factor").FixValue(r.ctx, [2.0, 2.0])
     for k in range(5):
         r.status(1000 + k, motor=(0.5 + 0.1 * k, 0.6))
         r.advance(1 / 30)
@@ -117,7 +123,7 @@ def test_stale_status_holds_motors_and_engages_brakes(scenario):
     np.testing.assert_allclose(r.out("hw.brake_commanded"), 1)
     last = r.commands[-1]
     np.testing.assert_allclose(last.motor_position, [0.9, 0.6])
-    assert all(last.brake)
+    assert all(last.brake) and list(last.motor_current_factor) == [1.0, 1.0]
     s = status_state(r.station, r.ctx)
     assert s["stale"] and s["command_held"] and "status_stale" in s["faults"]
     assert "STALE" in describe_status(r.station, r.ctx)
@@ -137,6 +143,7 @@ def test_any_stale_source_holds_motors_and_engages_brakes(scenario, source, flag
     goals must not pass (seen before: command_held 0, brakes released)."""
     r = Rig(scenario, status_max_age=0.2)
     r.command([3.0, 4.0], [0] * 6)
+    r.station.GetInputPort("hand.motor_current_factor").FixValue(r.ctx, [2.0, 2.0])
     for k in range(3):
         r.status(1000 + k, motor=(0.5, 0.6))
         r.advance(1 / 30)

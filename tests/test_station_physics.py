@@ -86,3 +86,22 @@ def test_brake_changes_are_applied_between_steps(far_scenario, harness_factory):
     h.advance(0.05)
     locked = [j.is_locked(h.sim.plant_context()) for j in h.sim.joints]
     assert locked == [False, True, False, True, False, True]
+
+
+def test_goal_current_factor_sets_the_spools_stall_torque(far_scenario, harness_factory):
+    """With servo.current_boost_max = 2 the spools stall against locked fingers at
+    factor * current_limit * torque_constant (N m): 1 unconnected, then 2, 1.5, and a factor
+    above the maximum clipped to it."""
+    far_scenario.servo.current_boost_max = 2.0
+    h = harness_factory(far_scenario)
+    servo = far_scenario.servo
+    nominal = servo.current_limit * servo.torque_constant
+    plant = h.sim.plant
+    h.command(motor=[3.0, 3.0], brakes=[1] * 6)
+    port = h.station.GetInputPort("hand.motor_current_factor")
+    for factor, expected in ((None, 1.0), (2.0, 2.0), (1.5, 1.5), (7.0, 2.0)):
+        if factor is not None:
+            port.FixValue(h.sim.station_context(), [factor, factor])
+        h.advance(1.5)
+        torque = plant.get_net_actuation_output_port().Eval(h.sim.plant_context())
+        np.testing.assert_allclose(torque, expected * nominal, rtol=2e-3)  # the two spools

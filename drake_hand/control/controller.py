@@ -2,8 +2,10 @@
 
 Inputs:  joint_position_measured (6, rad), motor_position_measured (2, rad),
          object_pose_estimated (3: x, y, theta).
-Outputs: motor_position_command (2, rad), brake_command (6, 0/1),
-         diagnostics (abstract, `ControllerDiagnostics`), predicted_object_displacement (2, m).
+Outputs: motor_position_command (2, rad), brake_command (6, 0/1), motor_current_factor (2:
+         the servos' Goal Current / servo.current_limit, 1 unless controller.push_boost raises
+         it), diagnostics (abstract, `ControllerDiagnostics`), predicted_object_displacement
+         (2, m).
 
 Phases (`ControllerDiagnostics.phase`):
   0 APPROACH: from all joints at zero, follow approach_sequence(preset_grasp(initial pose)),
@@ -101,6 +103,8 @@ class ControllerDiagnostics:
     samples_used_total: int = 0  # summed over the decisions
     damping_scale: float = 1.0  # the rollouts' planar damping factor now (1: the model's)
     damping_scale_max: float = 1.0  # the largest it has been
+    current_factor: float = 1.0  # the Goal Current / servo.current_limit now (push_boost)
+    boosted_decisions: int = 0  # MPPI decisions made with the current raised
 
 
 DECISION_MODES = ("inline", "concurrent", "realtime")
@@ -165,6 +169,9 @@ class ControllerState:
     stalled: int = 0  # decisions in a row whose plan fell short of its predicted progress
     damping_scale: float = 1.0  # the rollouts' planar damping factor (rollout_damping_growth)
     damping_scale_max: float = 1.0  # the largest it has been
+    push_short: int = 0  # decisions in a row that fell short, for controller.push_boost
+    current_factor: float = 1.0  # the Goal Current / servo.current_limit (push_boost)
+    boosted_decisions: int = 0  # MPPI decisions made with the current raised
     config_costs: tuple = (np.nan,) * NUM_CONFIGS
     decision_ms: float = 0.0
     goal_distance: float = np.nan  # m, estimated, at the last update
@@ -246,6 +253,8 @@ class HybridMPPIController(LeafSystem):
                                      {self.time_ticket(), self.abstract_state_ticket(self._state)})
         self.DeclareVectorOutputPort("brake_command", 6, self._calc_brakes,
                                      {self.abstract_state_ticket(self._state)})
+        self.DeclareVectorOutputPort("motor_current_factor", 2, self._calc_current,
+                                     {self.abstract_state_ticket(self._state)})
         self.DeclareAbstractOutputPort("diagnostics",
                                        lambda: AbstractValue.Make(ControllerDiagnostics()),
                                        self._calc_diag, {self.abstract_state_ticket(self._state)})
@@ -278,6 +287,9 @@ class HybridMPPIController(LeafSystem):
     def _calc_brakes(self, context, out):
         out.SetFromVector(self.get_state(context).brakes)
 
+    def _calc_current(self, context, out):
+        out.SetFromVector(np.full(2, self.get_state(context).current_factor))
+
     def _calc_diag(self, context, out):
         s = self.get_state(context)
         out.set_value(ControllerDiagnostics(
@@ -286,7 +298,8 @@ class HybridMPPIController(LeafSystem):
             stalled=s.stalled, late_periods=s.late_periods, decisions=s.decisions,
             cut_decisions=s.cut_decisions, samples_used=s.samples_used,
             samples_used_min=s.samples_used_min, samples_used_total=s.samples_used_total,
-            damping_scale=s.damping_scale, damping_scale_max=s.damping_scale_max))
+            damping_scale=s.damping_scale, damping_scale_max=s.damping_scale_max,
+            current_factor=s.current_factor, boosted_decisions=s.boosted_decisions))
 
     def _calc_pred(self, context, out):
         out.SetFromVector(self.get_state(context).predicted_dxy)
@@ -371,11 +384,12 @@ class HybridMPPIController(LeafSystem):
             s.nominals = self._mppi.initial_nominals(start)
         # Anti-windup: a goal more than effort_limit / kp ahead of the spool gives the same
         # (saturated) tendon tension as one just that far ahead, so nominals beyond it only
-        # hide the actions that would relax the squeeze. Keep them within reach.
+        # hide the actions that would relax the squeeze. Keep them within reach (of the
+        # current in effect: a raised Goal Current, controller.push_boost, reaches farther).
         # Likewise a goal far below the taut-tendon angle only leaves slack that must be wound
         # back before the finger can push again (a slack finger is held by friction on the
         # object, not by its spring): keep nominals within `slack_margin` of taut.
-        hi = m + self._windup
+        hi = m + self._windup * s.current_factor
         lo = np.minimum(motor_angles_for(self._scenario, q) - self._slack_margin, hi)
         s.nominals = np.clip(s.nominals, lo[None, None, :], hi[None, None, :])
         counter = s.rng_counter
@@ -454,9 +468,10 @@ class HybridMPPIController(LeafSystem):
         made less progress toward the goal (estimated) than its rollout predicted, by more than
         stall_shortfall; True (set the configuration aside) when the count reaches the limit.
         The same shortfall grows or shrinks the rollouts' damping scale
-        (controller.rollout_damping_growth)."""
+        (controller.rollout_damping_growth) and raises the servos' current
+        (controller.push_boost)."""
         c = self._scenario.controller
-        if c.stall_decisions == 0 and c.rollout_damping_growth == 1:
+        if c.stall_decisions == 0 and c.rollout_damping_growth == 1 and c.push_boost == 1:
             return False
         goal = self._mppi.goal
         if s.last_obj_xy is not None:
@@ -470,6 +485,8 @@ class HybridMPPIController(LeafSystem):
                 s.damping_scale = (min(s.damping_scale * g, c.rollout_damping_max_scale)
                                    if short else max(s.damping_scale / g, 1.0))
                 s.damping_scale_max = max(s.damping_scale_max, s.damping_scale)
+            if c.push_boost > 1:
+                self._update_push_boost(s, short, obj_xy)
         s.last_obj_xy = np.asarray(obj_xy, float).copy()
         if c.stall_decisions == 0:
             return False
@@ -477,6 +494,17 @@ class HybridMPPIController(LeafSystem):
             s.stalled = 0
             return True
         return False
+
+    def _update_push_boost(self, s: ControllerState, short: bool, obj_xy) -> None:
+        """controller.push_boost: raised after push_boost_decisions short decisions in a row,
+        held until the estimate is within push_boost_release of the goal."""
+        c = self._scenario.controller
+        s.push_short = s.push_short + 1 if short else 0
+        if np.linalg.norm(np.asarray(obj_xy) - self._mppi.goal) < c.push_boost_release:
+            s.current_factor, s.push_short = 1.0, 0
+        elif s.push_short >= c.push_boost_decisions:
+            s.current_factor = c.push_boost
+        s.boosted_decisions += int(s.current_factor > 1.0)
 
     def _mppi_shift(self, nominals):
         return shift(nominals, self._steps_per_period)

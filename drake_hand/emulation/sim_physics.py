@@ -8,9 +8,11 @@
   (servo shaft rad) become the station's ``hand.motor_position_command`` through the configured
   motor directions / zero offsets (``motor = dir * (servo - zero)``, as the driver's ServoBus);
   torque off => the spool target follows the spool (no drive, reported current 0); the servo's
-  current limit (min of the control table's and the scenario's actuator limit) is applied by
-  limiting the PD target: |theta_d - theta| <= I_lim * Kt / kp. Returns the simulated spool
-  positions / velocities and the PD current, in servo units.
+  current limit (min of the control table's Current Limit and Goal Current, and of the station's
+  actuator limit current_limit * current_boost_max) becomes the station's
+  ``hand.motor_current_factor`` (I_lim / current_limit), which limits the PD target as the
+  station's command limiter does. Returns the simulated spool positions / velocities and the
+  PD current, in servo units.
 - board physics (board emulator thread, 30 Hz): the emulated board's brake states become the
   station's ``hand.brake_command``; returns encoder counts from the true simulated joint angles
   plus the scenario's ``encoders.offset_deg`` (``angles_to_counts`` with the config's zero
@@ -29,6 +31,7 @@ from collections import deque
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_hand.emulation.board_emulator import BoardSample, angles_to_counts
 from drake_hand.emulation.servo_emulator import ServoPhysicsOutput
@@ -56,6 +59,10 @@ class SimulatedHandPhysics:
         b = DiagramBuilder()
         self.station = b.AddSystem(MakeHandStation(scenario, meshcat=meshcat))
         self._motor_src, self._brake_src = add_constant_commands(b, self.station)
+        self._factor_src = b.AddNamedSystem("current_factor_source",
+                                            ConstantVectorSource(np.ones(2)))
+        b.Connect(self._factor_src.get_output_port(),
+                  self.station.GetInputPort("hand.motor_current_factor"))
         self.diagram = b.Build()
         self.sim = StationSimulator(self.diagram, scenario)
         self.sim.initialize()
@@ -70,7 +77,8 @@ class SimulatedHandPhysics:
         sv = scenario.servo
         self._kp, self._kd, self._kt = sv.kp, sv.kd, sv.torque_constant
         self._lo, self._hi = sv.position_limits
-        self._scenario_limit = sv.current_limit  # A (plant actuator effort limit / Kt)
+        self._nominal_amps = sv.current_limit  # A, factor 1
+        self._scenario_limit = sv.current_limit * sv.current_boost_max  # A (effort limit / Kt)
         self._lock = threading.Lock()
         self._motor_cmd = np.zeros(2)  # station motor frame, rad
         self._brakes = np.ones(6)
@@ -149,13 +157,14 @@ class SimulatedHandPhysics:
             motor, brakes = self._motor_cmd.copy(), self._brakes.copy()
             torque, limit = self._torque.copy(), self._limit_amps.copy()
         theta = self._theta_now()
-        # torque off: no drive, the target follows the spool. The scenario's current limit is
-        # the plant's actuator effort limit already; a lower servo limit clamps the PD target.
-        span = np.where(limit < self._scenario_limit - 1e-9,
-                        limit * self._kt / max(self._kp, 1e-9), np.inf)
-        target = np.where(torque, np.clip(motor, theta - span, theta + span), theta)
+        # torque off: no drive, the target follows the spool. The station limits the PD
+        # target to the servo's current (its motor_current_factor input).
+        target = np.where(torque, motor, theta)
         self._motor_src.get_mutable_source_value(
             self._motor_src.GetMyMutableContextFromRoot(ctx)).SetFromVector(target)
+        self._factor_src.get_mutable_source_value(
+            self._factor_src.GetMyMutableContextFromRoot(ctx)).SetFromVector(
+                limit / self._nominal_amps)
         self._brake_src.get_mutable_source_value(
             self._brake_src.GetMyMutableContextFromRoot(ctx)).SetFromVector(brakes)
         with self._lock:

@@ -7,7 +7,7 @@ port name (docs/architecture.md):
     station hand.joint_position_measured, hand.tof_range_measured -> estimator
     estimator object_pose_estimated (or the station's sim.object_pose) -> controller
     station hand.joint_position_measured, hand.motor_position_measured -> controller
-    controller motor_position_command, brake_command -> station hand.* inputs
+    controller motor_position_command, brake_command, motor_current_factor -> station hand.*
 
 The trial (`experiments.trial`), `diagrams/trial_diagram.py`, the closed-loop harness below and
 the tests all build their Diagrams with it; `add_estimator` alone serves scripted motion and log
@@ -59,6 +59,8 @@ def add_trial_systems(builder: DiagramBuilder, scenario: Scenario, station, mesh
                     controller.GetInputPort("motor_position_measured"))
     connect_commands(builder, station, controller.GetOutputPort("motor_position_command"),
                      controller.GetOutputPort("brake_command"))
+    builder.Connect(controller.GetOutputPort("motor_current_factor"),
+                    station.GetInputPort("hand.motor_current_factor"))
     estimator = None
     if ground_truth_pose:
         builder.Connect(station.GetOutputPort("sim.object_pose"),

@@ -72,7 +72,7 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
                    with_table: bool = True, time_step: float | None = None,
                    object_collision: bool = True, finger_position_control: bool = False,
                    object_base: str = "free", planar_damping=(40.0, 40.0, 0.05),
-                   contact_approximation: str | None = None):
+                   contact_approximation: str | None = None, effort_scale: float = 1.0):
     """Adds plant + scene graph to `builder`, loads hand, table and object, finalizes.
 
     Returns (plant, scene_graph, HandHandles). The object's default pose is the scenario's
@@ -83,6 +83,9 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
     then approximated by the joint's viscous damping `planar_damping` (N s/m, N s/m, N m s).
 
     contact_approximation overrides the scenario's plant.discrete_contact_approximation.
+
+    effort_scale multiplies the spools' effort limit (servo.current_limit * torque_constant):
+    the station passes servo.current_boost_max and limits the current below it itself.
 
     finger_position_control=True makes a kinematic-hand variant for models that replay
     measured joint motion (e.g. the estimator's motion model): every finger joint gets a stiff
@@ -129,7 +132,7 @@ def add_hand_plant(builder, scenario: Scenario, *, with_object: bool = True,
         set_friction(plant, scene_graph, plant.GetBodyByName(name, hand),
                      scenario.object.mu_fingertip)
     handles = _configure(plant, scenario, hand, obj, table,
-                         tendons=not finger_position_control)
+                         tendons=not finger_position_control, effort_scale=effort_scale)
     return plant, scene_graph, handles
 
 
@@ -158,7 +161,7 @@ def make_hand_plant(scenario: Scenario, **kwargs):
 
 
 def _configure(plant: MultibodyPlant, scenario: Scenario, hand, obj, table,
-               tendons: bool = True) -> HandHandles:
+               tendons: bool = True, effort_scale: float = 1.0) -> HandHandles:
     joints = tuple(plant.GetJointByName(n, hand) for n in JOINT_NAMES)
     motors = tuple(plant.GetJointByName(n, hand) for n in MOTOR_NAMES)
     tendon = scenario.tendon
@@ -177,7 +180,7 @@ def _configure(plant: MultibodyPlant, scenario: Scenario, hand, obj, table,
     for motor in motors:
         actuator = plant.GetJointActuatorByName(motor.name(), hand)
         actuator.set_controller_gains(PdControllerGains(p=servo.kp, d=servo.kd))
-        actuator.set_effort_limit(servo.current_limit * servo.torque_constant)
+        actuator.set_effort_limit(servo.current_limit * servo.torque_constant * effort_scale)
     object_body = None
     if obj is not None:
         object_body = plant.GetBodyByName("object", obj)

@@ -44,8 +44,13 @@ class ServoConfig:
 
     # Current limit (A): with the torque constant, the tendon tension limit. 0.3 A: 0.4 N m at
     # the spool, 40 N of tendon, about 2.5 N at a pad (docs/hand_design.md). The driver writes
-    # it to the Current Limit register.
+    # current_limit * current_boost_max to the Current Limit register and current_limit times
+    # the commanded factor (1 unless a push boost asks more) to Goal Current.
     current_limit: float = 0.3
+    # The most a push-force factor (the station's `hand.motor_current_factor` input,
+    # controller.push_boost) may raise the current to, as a multiple of `current_limit`; the
+    # simulated spools' effort limit is current_limit * this. 1 = no raise.
+    current_boost_max: float = 1.0
     torque_constant: float = 1.33  # N m / A (4.1 N m stall at ~3.1 A)
     # Position loop of the servo, as an implicit PD on the spool: N m/rad, N m s/rad.
     kp: float = 4.0
@@ -60,9 +65,14 @@ class ServoConfig:
 
     @property
     def current_limit_units(self) -> int:
-        """The Current Limit register value (units of 2.69 mA) for `current_limit`."""
+        """The Current Limit register value (units of 2.69 mA): current_limit times
+        current_boost_max, the most any Goal Current may ask."""
+        return self.goal_current_units(self.current_boost_max)
+
+    def goal_current_units(self, factor: float) -> int:
+        """The Goal Current register value for `factor` times `current_limit`."""
         return max(1, min(xm430.CURRENT_LIMIT_MAX,
-                          round(self.current_limit / xm430.AMP_PER_CURRENT_UNIT)))
+                          round(factor * self.current_limit / xm430.AMP_PER_CURRENT_UNIT)))
 
     def validate(self, prefix: str = "servo") -> "ServoConfig":
         """Raise ConfigError naming the first bad field (as `{prefix}.field`); returns self."""
@@ -71,6 +81,10 @@ class ServoConfig:
         if self.current_limit > amps_max:
             raise ConfigError(f"{prefix}.current_limit = {self.current_limit!r}: must be at "
                               f"most {amps_max:.2f} A (the XM430's Current Limit)")
+        _finite(f"{prefix}.current_boost_max", self.current_boost_max, 1.0)
+        if self.current_limit * self.current_boost_max > amps_max:
+            raise ConfigError(f"{prefix}.current_boost_max = {self.current_boost_max!r}: "
+                              f"current_limit times it must be at most {amps_max:.2f} A")
         _finite(f"{prefix}.torque_constant", self.torque_constant, 0.0, lo_open=True)
         _finite(f"{prefix}.kp", self.kp, 0.0, lo_open=True)
         _finite(f"{prefix}.kd", self.kd, 0.0)

@@ -16,7 +16,9 @@ Safety:
   It is entered by the first decision after ``arrival + command_timeout``: at most one status
   period later when the servo reads fit in a period (decisions are made at the start of every
   step, after the servo reads, and ``run()`` schedules a step at the expiry).
-- commanded motor positions are clamped to the motor limits (``command_clamped`` flags).
+- commanded motor positions are clamped to the motor limits (``command_clamped`` flags), the
+  Goal Current factor to [1, servo.current_boost_max] (``current_factor_clamped``); the safe
+  state returns the Goal Current to the nominal ``current_limit``.
 - no message can stop the driver: a command that does not decode (truncated, wrong fingerprint,
   wrong length, garbage) or has non-finite goals or non-0/1 brakes is refused, counted in
   ``commands_rejected`` and its reason kept in ``last_rejection`` (both in hand_status_t).
@@ -66,6 +68,8 @@ class _Command:
     motor_position: np.ndarray  # rad, clamped
     brakes: np.ndarray  # 0/1
     clamped: np.ndarray  # bool per motor
+    current_factor: np.ndarray  # Goal Current / servo.current_limit, clamped
+    factor_clamped: np.ndarray  # bool per motor
     utime: int
     arrival: float  # driver clock, s
 
@@ -89,6 +93,9 @@ def decode_command(data: bytes) -> hand_command_t:
     q = [float(x) for x in msg.motor_position]
     if not all(math.isfinite(x) for x in q):
         raise ValueError(f"motor_position = {q}: must be finite")
+    f = [float(x) for x in msg.motor_current_factor]
+    if not all(math.isfinite(x) for x in f):
+        raise ValueError(f"motor_current_factor = {f}: must be finite")
     if any(int(b) not in (0, 1) for b in msg.brake):
         raise ValueError(f"brake = {[int(b) for b in msg.brake]}: each must be 0 or 1")
     return msg
@@ -137,6 +144,8 @@ class HandDriver:
         self.safe_state = True
         self._hold = np.zeros(2)  # motor goals held in the safe state, rad
         self._goal = np.zeros(2)
+        self._factor = np.ones(2)  # Goal Current / servo.current_limit in effect
+        self._factor_written: np.ndarray | None = None  # what the servos last got
         self._brakes = self.safe_brakes.copy()
         self._motor = dict(position=np.zeros(2), velocity=np.zeros(2), current=np.zeros(2),
                            hardware_error=np.zeros(2, int), ok=np.zeros(2, bool))
@@ -155,7 +164,9 @@ class HandDriver:
         cfg = self.cfg
         self.servos.open()
         self.servos.check()
-        self.servos.configure(self.servo.current_limit_units, cfg.position_p_gain)
+        self.servos.configure(self.servo.current_limit_units, cfg.position_p_gain,
+                              goal_current=self.servo.goal_current_units(1.0))
+        self._factor_written = np.ones(2)
         state = self.servos.read_state()
         if not state.ok.all():
             missing = [i for i, ok in zip(self.servos.ids, state.ok) if not ok]
@@ -254,9 +265,12 @@ class HandDriver:
             return
         q = np.asarray(msg.motor_position, float)
         clamped_q = np.clip(q, self.motor_lower, self.motor_upper)
+        f = np.asarray(msg.motor_current_factor, float)
+        clamped_f = np.clip(f, 1.0, self.servo.current_boost_max)
         with self._lock:
             self._command = _Command(clamped_q, np.asarray([1 if b else 0 for b in msg.brake]),
-                                     clamped_q != q, int(msg.utime), arrival)
+                                     clamped_q != q, clamped_f, clamped_f != f,
+                                     int(msg.utime), arrival)
             self.commands_received += 1
 
     # --- one cycle ------------------------------------------------------------------------------
@@ -267,6 +281,7 @@ class HandDriver:
                 pass
         now = self.clock()
         self._decide(now)
+        self._write_goal_currents()
         self.servos.write_goal_positions(self._goal)
         self.board.send_brakes(self._brakes)
         self.board.poll()
@@ -275,6 +290,7 @@ class HandDriver:
             self._restore_servos()
         self._update_joints()
         if self._decide(self.clock()):  # the command expired during the reads
+            self._write_goal_currents()
             self.servos.write_goal_positions(self._goal)
             self.board.send_brakes(self._brakes)
 
@@ -296,6 +312,7 @@ class HandDriver:
         if fresh_cmd:
             self.safe_state = False
             self._goal = cmd.motor_position.copy()
+            self._factor = cmd.current_factor.copy()
             self._brakes = cmd.brakes.copy()
             return False
         entering = not self.safe_state
@@ -304,8 +321,18 @@ class HandDriver:
             self._hold = np.where(ok, self._motor["position"], self._goal)
         self.safe_state = True
         self._goal = self._hold.copy()
+        self._factor = np.ones(2)
         self._brakes = self.safe_brakes.copy()
         return entering
+
+    def _write_goal_currents(self) -> None:
+        """Goal Current = factor * servo.current_limit, written when it changed (and again
+        after a failed write or a reconfiguration)."""
+        if self._factor_written is not None and np.array_equal(self._factor, self._factor_written):
+            return
+        units = [self.servo.goal_current_units(f) for f in self._factor]
+        if self.servos.write_goal_currents(units):
+            self._factor_written = self._factor.copy()
 
     def _restore_servos(self) -> None:
         """After a Dynamixel reconnect: if a servo lost its torque (power cycled), configure
@@ -313,7 +340,9 @@ class HandDriver:
         try:
             if all(t is True for t in self.servos.read_torque_enabled()):
                 return
-            self.servos.configure(self.servo.current_limit_units, self.cfg.position_p_gain)
+            self.servos.configure(self.servo.current_limit_units, self.cfg.position_p_gain,
+                                  goal_current=self.servo.goal_current_units(1.0))
+            self._factor_written = None
             state = self.servos.read_state()
             self._update_motor(state, self.clock())
             self._hold = np.where(state.ok, state.position, self._hold)
@@ -400,6 +429,9 @@ class HandDriver:
         msg.servo_reconnects = int(getattr(bus, "reconnects", 0))
         cmd = self._command
         msg.command_clamped = [bool(x) for x in cmd.clamped] if cmd is not None else [False] * 2
+        msg.motor_current_factor = [float(x) for x in self._factor]
+        msg.current_factor_clamped = ([bool(x) for x in cmd.factor_clamped] if cmd is not None
+                                      else [False] * 2)
         msg.safe_state = bool(self.safe_state)
         msg.last_command_utime = cmd.utime if cmd is not None else 0
         with self._lock:

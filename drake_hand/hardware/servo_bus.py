@@ -42,6 +42,7 @@ from dynamixel_sdk import (
 
 from drake_hand.hardware.xm430 import (
     ADDR_CURRENT_LIMIT,
+    ADDR_GOAL_CURRENT,
     ADDR_GOAL_POSITION,
     ADDR_HARDWARE_ERROR_STATUS,
     ADDR_OPERATING_MODE,
@@ -283,13 +284,18 @@ class ServoBus:
                                 f"{self.ph.getRxPacketError(r[1] & 0x7F)}")
 
     def configure(self, current_limit: int, position_p_gain: int = 800,
-                  mode: int = MODE_CURRENT_BASED_POSITION) -> None:
-        """Torque off, operating mode, current limit (raw, 2.69 mA), P gain. Raises on failure."""
+                  mode: int = MODE_CURRENT_BASED_POSITION,
+                  goal_current: int | None = None) -> None:
+        """Torque off, operating mode, current limit (raw, 2.69 mA), P gain, and the Goal
+        Current (raw; default: the current limit). Raises on failure."""
         for i in range(len(self.ids)):
             self._write(i, ADDR_TORQUE_ENABLE, 1, 0, "torque enable")
             self._write(i, ADDR_OPERATING_MODE, 1, mode, "operating mode")
             self._write(i, ADDR_CURRENT_LIMIT, 2, int(current_limit), "current limit")
             self._write(i, ADDR_POSITION_P_GAIN, 2, int(position_p_gain), "position P gain")
+            self._write(i, ADDR_GOAL_CURRENT, 2,
+                        int(current_limit if goal_current is None else goal_current),
+                        "goal current")
 
     def set_torque(self, enabled: bool, raise_on_error: bool = True) -> list[bool]:
         """Torque enable/disable every servo; returns per-servo success."""
@@ -316,6 +322,15 @@ class ServoBus:
         gsw = GroupSyncWrite(self.port, self.ph, ADDR_GOAL_POSITION, 4)
         for dxl_id, c in zip(self.ids, self.rad_to_counts(rad)):
             gsw.addParam(dxl_id, list(int(c).to_bytes(4, "little", signed=True)))
+        r = self._call(gsw.txPacket)
+        return r == COMM_SUCCESS
+
+    def write_goal_currents(self, units: Sequence[int]) -> bool:
+        """Sync-write Goal Current (address 102, 2 bytes, raw 2.69 mA) of every servo; no
+        reply expected."""
+        gsw = GroupSyncWrite(self.port, self.ph, ADDR_GOAL_CURRENT, 2)
+        for dxl_id, u in zip(self.ids, units):
+            gsw.addParam(dxl_id, list(int(u).to_bytes(2, "little", signed=True)))
         r = self._call(gsw.txPacket)
         return r == COMM_SUCCESS
 

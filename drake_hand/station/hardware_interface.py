@@ -8,7 +8,8 @@ Diagram named ``hand_station`` (Drake's planar_gripper / manipulation-station pa
     hand.* command inputs -> CommandEncoder -> LcmPublisherSystem(hand_command_t, status rate)
 
 Ports (docs/architecture.md): inputs ``hand.motor_position_command`` (2, rad),
-``hand.brake_command`` (6, 0/1); outputs ``hand.joint_position_measured`` (6, rad),
+``hand.brake_command`` (6, 0/1), ``hand.motor_current_factor`` (2, optional: Goal Current /
+servo.current_limit); outputs ``hand.joint_position_measured`` (6, rad),
 ``hand.tof_range_measured`` (8, mm), ``hand.motor_position_measured`` (2, rad),
 ``hand.tof_status`` (8) -- exactly as the simulated station -- plus the hardware-only
 ``HARDWARE_ONLY_PORTS``: ``hand.status_age`` (1, s since the last new status arrived, in
@@ -254,11 +255,13 @@ class CommandEncoder(LeafSystem):
 
     Inputs ``motor_position_command`` (2), ``brake_command`` (6), ``source_stale`` (1: the
     status, the board or a servo is stale),
-    ``status_received`` (1), ``motor_position_measured`` (2). Outputs ``hand_command``
+    ``status_received`` (1), ``motor_position_measured`` (2), ``motor_current_factor`` (2,
+    optional: 1 when unconnected). Outputs ``hand_command``
     (hand_command_t), ``motor_position_commanded`` (2), ``brake_commanded`` (6),
     ``command_held`` (1). Fresh status: the inputs pass through (non-finite motor goals are
-    replaced by the measured positions, brakes thresholded at 0.5). Stale: motors = last
-    measured positions, all brakes engaged; before any status: motors NaN (driver rejects).
+    replaced by the measured positions, non-finite current factors by 1, brakes thresholded
+    at 0.5). Stale: motors = last measured positions, all brakes engaged, current factor 1;
+    before any status: motors NaN (driver rejects).
     """
 
     def __init__(self):
@@ -268,6 +271,7 @@ class CommandEncoder(LeafSystem):
         self._stale = self.DeclareVectorInputPort("source_stale", 1)
         self._received = self.DeclareVectorInputPort("status_received", 1)
         self._meas = self.DeclareVectorInputPort("motor_position_measured", 2)
+        self._factor = self.DeclareVectorInputPort("motor_current_factor", 2)
         self.DeclareAbstractOutputPort("hand_command", lambda: AbstractValue.Make(hand_command_t()),
                                        self._calc_message)
         self.DeclareVectorOutputPort("motor_position_commanded", 2,
@@ -289,11 +293,20 @@ class CommandEncoder(LeafSystem):
         b = (np.asarray(self._b.Eval(context), float) > 0.5).astype(float)
         return u, b, False
 
+    def current_factor(self, context) -> np.ndarray:
+        """The Goal Current factor to send (2): the input, or 1 (unconnected, not finite, or
+        while the command is held)."""
+        if not self._factor.HasValue(context) or self.command(context)[2]:
+            return np.ones(2)
+        f = np.asarray(self._factor.Eval(context), float)
+        return np.where(np.isfinite(f), f, 1.0)
+
     def _calc_message(self, context, out):
         u, b, _ = self.command(context)
         msg = hand_command_t()
         msg.utime = int(time.time() * 1e6)
         msg.motor_position = [float(x) for x in u]
+        msg.motor_current_factor = [float(x) for x in self.current_factor(context)]
         msg.brake = [bool(x) for x in b]
         out.set_value(msg)
 
@@ -343,6 +356,7 @@ def MakeHardwareInterface(scenario, meshcat=None, lcm=None,
 
     builder.ExportInput(enc.GetInputPort("motor_position_command"), "hand.motor_position_command")
     builder.ExportInput(enc.GetInputPort("brake_command"), "hand.brake_command")
+    builder.ExportInput(enc.GetInputPort("motor_current_factor"), "hand.motor_current_factor")
     for name in ("joint_position_measured", "tof_range_measured", "motor_position_measured",
                  "tof_status", "status_age", "status_stale", "fault_flags"):
         builder.ExportOutput(dec.GetOutputPort(name), f"hand.{name}")

@@ -1,7 +1,8 @@
 """`MakeHandStation`: the one factory for the simulated and the hardware hand station.
 
 Both Diagrams export the same `hand.*` ports (docs/architecture.md):
-  inputs  hand.motor_position_command (2, rad), hand.brake_command (6, 0/1);
+  inputs  hand.motor_position_command (2, rad), hand.brake_command (6, 0/1),
+          hand.motor_current_factor (2, optional: the Goal Current / servo.current_limit);
   outputs hand.joint_position_measured (6, rad), hand.tof_range_measured (8, mm),
           hand.motor_position_measured (2, rad), hand.tof_status (8).
 The simulated one also exports `sim.*` ground truth, which no estimator or controller reads
@@ -40,19 +41,31 @@ class MotorCommandLimiter(LeafSystem):
     finite). The desired position is discrete state, updated every `period` s and initialized
     from the input `motor_position` (the spools' actual angles), so a simulation started
     mid-task does not first wind the spools back to zero.
+
+    Input `motor_current_factor` (2, optional; 1 when unconnected): the Goal Current as a
+    multiple of servo.current_limit, clipped to [0, servo.current_boost_max] (not finite: 1;
+    the hardware driver also keeps it >= 1, against a sender that leaves the field 0).
+    The plant's spools are limited at current_limit * current_boost_max (`add_hand_plant`'s
+    effort_scale); a lower factor is applied as the servo's current loop would, by keeping the
+    desired angle within factor * current_limit * torque_constant / kp (rad) of the spool's
+    angle, so the PD's stall torque is the factor's current.
     """
 
     def __init__(self, servo: ServoConfig, period: float = 0.005):
         super().__init__()
         self._lo, self._hi = servo.position_limits
         self._step = servo.profile_velocity * period if servo.profile_velocity > 0 else np.inf
+        self._factor_max = servo.current_boost_max
+        self._lead_per_factor = servo.current_limit * servo.torque_constant / servo.kp  # rad
         self.DeclareVectorInputPort("motor_position_command", 2)
         self.DeclareVectorInputPort("motor_position", 2)
+        self._factor = self.DeclareVectorInputPort("motor_current_factor", 2)
         self._desired = self.DeclareDiscreteState(2)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclareVectorOutputPort("desired_state", 4, self._calc_desired,
-                                     {self.xd_ticket()})
+                                     {self.xd_ticket(),
+                                      self.get_input_port(1).ticket(), self._factor.ticket()})
         self.DeclareVectorOutputPort("clamped", 2, self._clamped)
 
     def goal(self, context) -> np.ndarray:
@@ -69,8 +82,21 @@ class MotorCommandLimiter(LeafSystem):
         discrete_state.get_mutable_vector(self._desired).SetFromVector(
             d + np.clip(goal - d, -self._step, self._step))
 
+    def current_factor(self, context) -> np.ndarray:
+        """The Goal Current factor in effect (2), clipped as the class docstring says."""
+        if not self._factor.HasValue(context):
+            return np.ones(2)
+        f = np.asarray(self._factor.Eval(context), float)
+        return np.clip(np.where(np.isfinite(f), f, 1.0), 0.0, self._factor_max)
+
     def _calc_desired(self, context, output: BasicVector):
-        d = context.get_discrete_state(self._desired).get_value()
+        d = np.array(context.get_discrete_state(self._desired).get_value())
+        f = self.current_factor(context)
+        below = f < self._factor_max
+        if below.any():
+            theta = self.get_input_port(1).Eval(context)
+            lead = f * self._lead_per_factor
+            d = np.where(below, np.clip(d, theta - lead, theta + lead), d)
         output.SetFromVector(np.concatenate([d, np.zeros(2)]))
 
     def _clamped(self, context, output: BasicVector):
@@ -108,7 +134,8 @@ def MakeHandStation(scenario: Scenario, meshcat=None, hardware: bool = False, lc
         diagram.set_name(STATION_NAME)
         return diagram
     builder = DiagramBuilder()
-    plant, scene_graph, handles = add_hand_plant(builder, scenario)
+    plant, scene_graph, handles = add_hand_plant(builder, scenario,
+                                                 effort_scale=scenario.servo.current_boost_max)
     plant.set_name("plant")
     num_states = plant.num_multibody_states()
 
@@ -116,6 +143,7 @@ def MakeHandStation(scenario: Scenario, meshcat=None, hardware: bool = False, lc
     builder.Connect(limiter.GetOutputPort("desired_state"),
                     plant.get_desired_state_input_port(handles.hand))
     builder.ExportInput(limiter.get_input_port(0), "hand.motor_position_command")
+    builder.ExportInput(limiter.GetInputPort("motor_current_factor"), "hand.motor_current_factor")
     spools = builder.AddNamedSystem("spool_angles", MatrixGain(
         np.eye(num_states)[handles.motor_q_index]))
     builder.Connect(plant.get_state_output_port(), spools.get_input_port())

@@ -13,11 +13,11 @@ import struct
 
 class hand_command_t(object):
 
-    __slots__ = ["utime", "motor_position", "brake"]
+    __slots__ = ["utime", "motor_position", "brake", "motor_current_factor"]
 
-    __typenames__ = ["int64_t", "double", "boolean"]
+    __typenames__ = ["int64_t", "double", "boolean", "double"]
 
-    __dimensions__ = [None, [2], [6]]
+    __dimensions__ = [None, [2], [6], [2]]
 
     def __init__(self):
         self.utime = 0
@@ -38,6 +38,14 @@ class hand_command_t(object):
         LCM Type: boolean[6]
         """
 
+        self.motor_current_factor = [ 0.0 for dim0 in range(2) ]
+        """
+        Goal Current of each servo as a multiple of the servo section's current_limit (1 =
+        nominal); the driver clamps it to [1, current_boost_max] (a sender that leaves it 0 gets
+        the nominal current, flagged as clamped).
+        LCM Type: double[2]
+        """
+
 
     def encode(self):
         buf = BytesIO()
@@ -49,6 +57,7 @@ class hand_command_t(object):
         buf.write(struct.pack(">q", self.utime))
         buf.write(struct.pack('>2d', *self.motor_position[:2]))
         buf.write(struct.pack('>6b', *self.brake[:6]))
+        buf.write(struct.pack('>2d', *self.motor_current_factor[:2]))
 
     @staticmethod
     def decode(data: bytes):
@@ -66,12 +75,13 @@ class hand_command_t(object):
         self.utime = struct.unpack(">q", buf.read(8))[0]
         self.motor_position = struct.unpack('>2d', buf.read(16))
         self.brake = [bool(x) for x in struct.unpack('>6b', buf.read(6))]
+        self.motor_current_factor = struct.unpack('>2d', buf.read(16))
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if hand_command_t in parents: return 0
-        tmphash = (0x6efc40196d5226e8) & 0xffffffffffffffff
+        tmphash = (0x86cba7ea8186a491) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

@@ -14,11 +14,11 @@ import struct
 
 class hand_status_t(object):
 
-    __slots__ = ["utime", "joint_position", "encoder_counts", "tof_range_mm", "tof_status", "motor_position", "motor_current", "motor_velocity", "motor_hardware_error", "motor_torque_enabled", "brake_state", "board_fresh", "board_age", "board_frames_dropped", "board_reports_missed", "board_reconnects", "servo_fresh", "servo_age", "servo_comm_errors", "servo_replies_dropped", "servo_foreign_replies", "servo_corrupt_replies", "servo_bytes_flushed", "servo_reconnects", "command_clamped", "safe_state", "last_command_utime", "commands_received", "commands_rejected", "last_rejection", "fault_text"]
+    __slots__ = ["utime", "joint_position", "encoder_counts", "tof_range_mm", "tof_status", "motor_position", "motor_current", "motor_velocity", "motor_hardware_error", "motor_torque_enabled", "brake_state", "board_fresh", "board_age", "board_frames_dropped", "board_reports_missed", "board_reconnects", "servo_fresh", "servo_age", "servo_comm_errors", "servo_replies_dropped", "servo_foreign_replies", "servo_corrupt_replies", "servo_bytes_flushed", "servo_reconnects", "command_clamped", "motor_current_factor", "current_factor_clamped", "safe_state", "last_command_utime", "commands_received", "commands_rejected", "last_rejection", "fault_text"]
 
-    __typenames__ = ["int64_t", "double", "int32_t", "int16_t", "int16_t", "double", "double", "double", "int16_t", "boolean", "boolean", "boolean", "double", "int32_t", "int32_t", "int32_t", "boolean", "double", "int32_t", "int32_t", "int32_t", "int32_t", "int32_t", "int32_t", "boolean", "boolean", "int64_t", "int32_t", "int32_t", "string", "string"]
+    __typenames__ = ["int64_t", "double", "int32_t", "int16_t", "int16_t", "double", "double", "double", "int16_t", "boolean", "boolean", "boolean", "double", "int32_t", "int32_t", "int32_t", "boolean", "double", "int32_t", "int32_t", "int32_t", "int32_t", "int32_t", "int32_t", "boolean", "double", "boolean", "boolean", "int64_t", "int32_t", "int32_t", "string", "string"]
 
-    __dimensions__ = [None, [6], [6], [8], [8], [2], [2], [2], [2], [2], [6], None, None, None, None, None, [2], [2], [2], [2], None, None, None, None, [2], None, None, None, None, None, None]
+    __dimensions__ = [None, [6], [6], [8], [8], [2], [2], [2], [2], [2], [6], None, None, None, None, None, [2], [2], [2], [2], None, None, None, None, [2], [2], [2], None, None, None, None, None, None]
 
     def __init__(self):
         self.utime = 0
@@ -160,6 +160,15 @@ class hand_status_t(object):
         LCM Type: boolean[2]
         """
 
+        self.motor_current_factor = [ 0.0 for dim0 in range(2) ]
+        """
+        The Goal Current factor in effect (of current_limit; 1 in the safe state), and whether
+        the latest command's factor was clamped to [1, current_boost_max] (per motor).
+        LCM Type: double[2]
+        """
+
+        self.current_factor_clamped = [ False for dim0 in range(2) ]
+        """ LCM Type: boolean[2] """
         self.safe_state = False
         """
         No command within the command timeout: motors hold, brakes in the configured safe state.
@@ -215,6 +224,8 @@ class hand_status_t(object):
         buf.write(struct.pack('>2i', *self.servo_replies_dropped[:2]))
         buf.write(struct.pack(">iiii", self.servo_foreign_replies, self.servo_corrupt_replies, self.servo_bytes_flushed, self.servo_reconnects))
         buf.write(struct.pack('>2b', *self.command_clamped[:2]))
+        buf.write(struct.pack('>2d', *self.motor_current_factor[:2]))
+        buf.write(struct.pack('>2b', *self.current_factor_clamped[:2]))
         buf.write(struct.pack(">bqii", self.safe_state, self.last_command_utime, self.commands_received, self.commands_rejected))
         __last_rejection_encoded = self.last_rejection.encode('utf-8')
         buf.write(struct.pack('>I', len(__last_rejection_encoded)+1))
@@ -257,6 +268,8 @@ class hand_status_t(object):
         self.servo_replies_dropped = struct.unpack('>2i', buf.read(8))
         self.servo_foreign_replies, self.servo_corrupt_replies, self.servo_bytes_flushed, self.servo_reconnects = struct.unpack(">iiii", buf.read(16))
         self.command_clamped = [bool(x) for x in struct.unpack('>2b', buf.read(2))]
+        self.motor_current_factor = struct.unpack('>2d', buf.read(16))
+        self.current_factor_clamped = [bool(x) for x in struct.unpack('>2b', buf.read(2))]
         self.safe_state = bool(struct.unpack('b', buf.read(1))[0])
         self.last_command_utime, self.commands_received, self.commands_rejected = struct.unpack(">qii", buf.read(16))
         __last_rejection_len = struct.unpack('>I', buf.read(4))[0]
@@ -268,7 +281,7 @@ class hand_status_t(object):
     @staticmethod
     def _get_hash_recursive(parents):
         if hand_status_t in parents: return 0
-        tmphash = (0x33ac7eecd723741d) & 0xffffffffffffffff
+        tmphash = (0x18e78a1d8476fe3e) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None
