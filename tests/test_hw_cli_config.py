@@ -41,7 +41,8 @@ def test_replace_validates():
 
 @pytest.mark.parametrize("field, value", [
     ("position_limits", [0.0, -1.0]), ("position_limits", [0.0]), ("current_limit", 0.0),
-    ("current_limit", 4.0), ("kd", -0.1), ("kp", float("inf"))])
+    ("current_limit", 4.0), ("kd", -0.1), ("kp", float("inf")), ("current_boost_max", 0.5),
+    ("current_boost_max", 20.0)])
 def test_servo_config_names_field_and_value(field, value):
     with pytest.raises(ConfigError, match=rf"servo\.{field}"):
         dataclasses.replace(ServoConfig(), **{field: value}).validate()
@@ -53,6 +54,9 @@ def test_driver_and_simulation_share_the_servo_limits():
     s = load_scenario()
     assert s.servo == ServoConfig()
     assert ServoConfig(current_limit=0.3).current_limit_units == round(0.3 / 2.69e-3)
+    boosted = ServoConfig(current_limit=0.3, current_boost_max=2.0)
+    assert boosted.current_limit_units == round(0.6 / 2.69e-3)  # the most a Goal Current asks
+    assert boosted.goal_current_units(1.0) == round(0.3 / 2.69e-3)
 
 
 def test_cli_bad_config_is_one_line_no_traceback(tmp_path):

@@ -105,3 +105,24 @@ def test_goal_current_factor_sets_the_spools_stall_torque(far_scenario, harness_
         h.advance(1.5)
         torque = plant.get_net_actuation_output_port().Eval(h.sim.plant_context())
         np.testing.assert_allclose(torque, expected * nominal, rtol=2e-3)  # the two spools
+
+
+@pytest.mark.parametrize("amps", [0.3, 0.6])
+def test_emulated_servo_goal_current_reaches_the_simulated_spools(far_scenario, amps):
+    """The emulated hardware's physics passes the servos' current (min of Current Limit and
+    Goal Current) to the station: spools stalled against locked fingers at amps * Kt."""
+    from drake_hand.emulation.servo_emulator import ServoPhysicsInput
+    from drake_hand.emulation.sim_physics import SimulatedHandPhysics
+
+    far_scenario.servo.current_boost_max = 2.0
+    physics = SimulatedHandPhysics(far_scenario)
+    physics.board_physics(0.0, np.ones(6))  # every brake engaged
+    inputs = [ServoPhysicsInput(dxl_id=i, goal_position=3.0, present_position=0.0,
+                                torque_enabled=True, operating_mode=5, current_limit=amps,
+                                position_p_gain=800, max_velocity=10.0, dt=0.005)
+              for i in (1, 2)]
+    physics.servo_physics(inputs)
+    for _ in range(15):
+        physics.step(0.1)
+    torque = physics.plant.get_net_actuation_output_port().Eval(physics.sim.plant_context())
+    np.testing.assert_allclose(torque, amps * far_scenario.servo.torque_constant, rtol=2e-3)
