@@ -497,10 +497,12 @@ def with_calibration(scenario: Scenario, filename: str | Path) -> Scenario:
     return out
 
 
-def load_scenario(filename: str | Path | None = None, data: str | None = None) -> Scenario:
+def load_scenario(filename: str | Path | None = None, data: str | None = None,
+                  data_name: str = "scenario text") -> Scenario:
     """Loads and validates a scenario; `filename=None` gives the default scenario.
 
-    `data` (YAML text) overrides fields on top of the file, as in Drake's hardware_sim.
+    `data` (YAML text) overrides fields on top of the file, as in Drake's hardware_sim; errors
+    in its YAML or types name it `data_name` (the CLI passes "--scenario-text").
     Raises ScenarioError with a one-line message naming the field and the value on bad input:
     malformed YAML, an empty, null or binary file, a wrong type anywhere, a non-finite number in
     any float or list field, a zero or negative rate, count, duration or gain, a bad range.
@@ -509,9 +511,8 @@ def load_scenario(filename: str | Path | None = None, data: str | None = None) -
     if not path.is_file():
         raise ScenarioError(f"scenario file not found: {path}")
     scenario = Scenario()
-    for source, text in ((path.name, _read_text(path)), ("overrides", data)):
-        if source == "overrides" and not data:
-            continue
+    sources = [(path.name, _read_text(path))] + ([(data_name, data)] if data else [])
+    for source, text in sources:
         scenario = _load_onto(scenario, source, text, _parse_mapping(source, text))
     validate(scenario)
     return scenario

@@ -100,7 +100,7 @@ def no_trial(monkeypatch):
     (["trial", "--emulated"], ["--emulated", "--hardware"]),
     (["trial", "--scenario-text", "{tof: {rate_hz: 0}}"], ["tof.rate_hz", "0"]),
     (["experiment", "--scenario-text", "{object: {mass: heavy}}"], ["object.mass", "heavy"]),
-    (["generalize", "--scenario-text", "estimator: ["], ["overrides"]),
+    (["generalize", "--scenario-text", "estimator: ["], ["--scenario-text", "malformed"]),
     (["sim", "--duration", "0"], ["--duration", "0"]),
     (["bench", "pf", "--particles", "0"], ["--particles", "0"]),
     (["bench", "pf", "--steps", "-3"], ["--steps", "-3"]),

@@ -17,7 +17,7 @@ def load_scenario_or_exit(path: Path | None, overrides: str | None = None,
     """Loads a scenario (with a ToF calibration file on top); on bad input prints one line
     naming the field and exits with 2."""
     try:
-        s = load_scenario(path, data=overrides)
+        s = load_scenario(path, data=overrides, data_name="--scenario-text")
         return with_calibration(s, calibration) if calibration is not None else s
     except ScenarioError as e:
         typer.echo(f"error: {e}", err=True)
