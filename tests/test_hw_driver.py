@@ -16,13 +16,16 @@ SAFE = [1, 0, 1, 0, 1, 0]
 
 
 @pytest.fixture
-def rig(tmp_path):
+def rig(tmp_path, request):
+    """Driver + emulated servos and board; `request.param` (indirect) replaces the servo
+    section (default: motor limits [0, 6] rad)."""
     servos = ServoEmulator(ids=(1, 2), link_path=tmp_path / "dxl").start()
     board = BoardEmulator(link_path=tmp_path / "board").start()
     cfg = HardwareConfig(dynamixel_port=servos.path, board_port=board.path, servo_timeout_ms=50.0,
                          safe_brakes=SAFE, board_reconnect_min=0.05, board_reconnect_max=0.2)
     lc = lcm.LCM("memq://")
-    drv = HandDriver(cfg, lc, servo=ServoConfig(position_limits=[0.0, 6.0]))
+    servo = getattr(request, "param", ServoConfig(position_limits=[0.0, 6.0]))
+    drv = HandDriver(cfg, lc, servo=servo)
     statuses = []
     lc.subscribe(cfg.status_channel, lambda ch, data: statuses.append(hand_status_t.decode(data)))
     drv.start()
@@ -85,43 +88,33 @@ def test_command_goes_out_and_status_reflects_it(rig):
     assert servos.servos[1].get("operating_mode") == 5
 
 
-def test_goal_current_factor_written_clamped_and_nominal_in_safe_state(tmp_path):
+@pytest.mark.parametrize("rig", [ServoConfig(position_limits=[0.0, 6.0], current_limit=0.3,
+                                            current_boost_max=2.0)], indirect=True)
+def test_goal_current_factor_written_clamped_and_nominal_in_safe_state(rig):
     """With servo.current_boost_max = 2 the Current Limit register is 2 x current_limit and the
     Goal Current follows the command's factor, clamped to [1, 2] and flagged; the safe state
     and a refused (non-finite) factor leave the nominal current."""
-    servos = ServoEmulator(ids=(1, 2), link_path=tmp_path / "dxl").start()
-    board = BoardEmulator(link_path=tmp_path / "board").start()
-    cfg = HardwareConfig(dynamixel_port=servos.path, board_port=board.path,
-                         servo_timeout_ms=50.0, safe_brakes=SAFE)
-    lc = lcm.LCM("memq://")
-    servo = ServoConfig(position_limits=[0.0, 6.0], current_limit=0.3, current_boost_max=2.0)
-    drv = HandDriver(cfg, lc, servo=servo)
+    drv, servos, _, lc, _ = rig
     nominal, boosted = round(0.3 / 2.69e-3), round(0.6 / 2.69e-3)
-    try:
-        drv.start()
-        goal = lambda: [servos.servos[i].get("goal_current") for i in (1, 2)]
-        assert [servos.servos[i].get("current_limit") for i in (1, 2)] == [boosted] * 2
-        assert goal() == [nominal] * 2
-        assert run_for(drv, lc, 1.0, command(current_factor=(2.0, 1.5)),
-                       until=lambda s: list(s.motor_current_factor) == [2.0, 1.5])
-        assert goal() == [boosted, round(0.45 / 2.69e-3)]
-        assert list(drv.last_status.current_factor_clamped) == [False, False]
-        assert run_for(drv, lc, 1.0, command(current_factor=(5.0, 0.0)),
-                       until=lambda s: list(s.current_factor_clamped) == [True, True])
-        assert goal() == [boosted, nominal] and list(drv.last_status.motor_current_factor) == [2, 1]
-        assert run_for(drv, lc, 1.0, command(current_factor=(2.0, 2.0)),
-                       until=lambda s: list(s.motor_current_factor) == [2.0, 2.0])
-        rejected = drv.commands_rejected
-        lc.publish(cfg.command_channel, command(current_factor=(float("nan"), 2.0)))
-        drv.step()
-        assert drv.commands_rejected == rejected + 1
-        assert "motor_current_factor" in drv.last_rejection
-        assert run_for(drv, lc, 1.5, None, until=lambda s: s.safe_state)
-        assert goal() == [nominal] * 2 and list(drv.last_status.motor_current_factor) == [1, 1]
-    finally:
-        drv.shutdown()
-        servos.stop()
-        board.stop()
+    goal = lambda: [servos.servos[i].get("goal_current") for i in (1, 2)]
+    assert [servos.servos[i].get("current_limit") for i in (1, 2)] == [boosted] * 2
+    assert goal() == [nominal] * 2
+    assert run_for(drv, lc, 1.0, command(current_factor=(2.0, 1.5)),
+                   until=lambda s: list(s.motor_current_factor) == [2.0, 1.5])
+    assert goal() == [boosted, round(0.45 / 2.69e-3)]
+    assert list(drv.last_status.current_factor_clamped) == [False, False]
+    assert run_for(drv, lc, 1.0, command(current_factor=(5.0, 0.0)),
+                   until=lambda s: list(s.current_factor_clamped) == [True, True])
+    assert goal() == [boosted, nominal] and list(drv.last_status.motor_current_factor) == [2, 1]
+    assert run_for(drv, lc, 1.0, command(current_factor=(2.0, 2.0)),
+                   until=lambda s: list(s.motor_current_factor) == [2.0, 2.0])
+    rejected = drv.commands_rejected
+    lc.publish(drv.cfg.command_channel, command(current_factor=(float("nan"), 2.0)))
+    drv.step()
+    assert drv.commands_rejected == rejected + 1
+    assert "motor_current_factor" in drv.last_rejection
+    assert run_for(drv, lc, 1.5, None, until=lambda s: s.safe_state)
+    assert goal() == [nominal] * 2 and list(drv.last_status.motor_current_factor) == [1, 1]
 
 
 def test_status_rate_is_30hz(rig):

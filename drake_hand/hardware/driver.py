@@ -145,7 +145,7 @@ class HandDriver:
         self._hold = np.zeros(2)  # motor goals held in the safe state, rad
         self._goal = np.zeros(2)
         self._factor = np.ones(2)  # Goal Current / servo.current_limit in effect
-        self._factor_written: np.ndarray | None = None  # what the servos last got
+        self._factor_written: np.ndarray | None = None  # what the servos last got (None: unknown)
         self._brakes = self.safe_brakes.copy()
         self._motor = dict(position=np.zeros(2), velocity=np.zeros(2), current=np.zeros(2),
                            hardware_error=np.zeros(2, int), ok=np.zeros(2, bool))
@@ -164,9 +164,7 @@ class HandDriver:
         cfg = self.cfg
         self.servos.open()
         self.servos.check()
-        self.servos.configure(self.servo.current_limit_units, cfg.position_p_gain,
-                              goal_current=self.servo.goal_current_units(1.0))
-        self._factor_written = np.ones(2)
+        self._configure_servos()
         state = self.servos.read_state()
         if not state.ok.all():
             missing = [i for i, ok in zip(self.servos.ids, state.ok) if not ok]
@@ -325,9 +323,16 @@ class HandDriver:
         self._brakes = self.safe_brakes.copy()
         return entering
 
+    def _configure_servos(self) -> None:
+        """Operating mode, Current Limit (current_limit * current_boost_max), P gain, and the
+        nominal Goal Current (factor 1), which `_write_goal_currents` then raises if asked."""
+        self.servos.configure(self.servo.current_limit_units, self.cfg.position_p_gain,
+                              goal_current=self.servo.goal_current_units(1.0))
+        self._factor_written = np.ones(2)
+
     def _write_goal_currents(self) -> None:
-        """Goal Current = factor * servo.current_limit, written when it changed (and again
-        after a failed write or a reconfiguration)."""
+        """Goal Current = factor * servo.current_limit, written when it differs from what the
+        servos last got (and again after a failed write)."""
         if self._factor_written is not None and np.array_equal(self._factor, self._factor_written):
             return
         units = [self.servo.goal_current_units(f) for f in self._factor]
@@ -340,9 +345,7 @@ class HandDriver:
         try:
             if all(t is True for t in self.servos.read_torque_enabled()):
                 return
-            self.servos.configure(self.servo.current_limit_units, self.cfg.position_p_gain,
-                                  goal_current=self.servo.goal_current_units(1.0))
-            self._factor_written = None
+            self._configure_servos()
             state = self.servos.read_state()
             self._update_motor(state, self.clock())
             self._hold = np.where(state.ok, state.position, self._hold)

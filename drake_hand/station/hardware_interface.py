@@ -293,20 +293,20 @@ class CommandEncoder(LeafSystem):
         b = (np.asarray(self._b.Eval(context), float) > 0.5).astype(float)
         return u, b, False
 
-    def current_factor(self, context) -> np.ndarray:
+    def current_factor(self, context, held: bool) -> np.ndarray:
         """The Goal Current factor to send (2): the input, or 1 (unconnected, not finite, or
-        while the command is held)."""
-        if not self._factor.HasValue(context) or self.command(context)[2]:
+        while the command is `held`, as `command` says)."""
+        if held or not self._factor.HasValue(context):
             return np.ones(2)
         f = np.asarray(self._factor.Eval(context), float)
         return np.where(np.isfinite(f), f, 1.0)
 
     def _calc_message(self, context, out):
-        u, b, _ = self.command(context)
+        u, b, held = self.command(context)
         msg = hand_command_t()
         msg.utime = int(time.time() * 1e6)
         msg.motor_position = [float(x) for x in u]
-        msg.motor_current_factor = [float(x) for x in self.current_factor(context)]
+        msg.motor_current_factor = [float(x) for x in self.current_factor(context, held)]
         msg.brake = [bool(x) for x in b]
         out.set_value(msg)
 
