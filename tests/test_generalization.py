@@ -115,3 +115,46 @@ def test_outcomes_count_lost_estimates_that_still_reached_the_goal():
     assert texts["proximity"] == ("success 2, estimate_lost 1; estimate lost in 2 of 3 "
                                   "(1 of them reached the goal)")
     assert texts["tactile"] == "success 1"
+
+
+def _approach_depth_beyond_squeeze(side, abs_x, clearance):
+    """(m) how much deeper than the preset grasp's own squeeze a finger link passes into a box
+    of `side` started at (-abs_x, clearance from the palm plate) during the approach."""
+    from drake_hand.hand.grasp import approach_overlaps, approach_stages, preset_grasp
+    from drake_hand.hand.kinematics import FingertipKinematics, pad_gaps
+
+    s = load_scenario("diagrams/realistic.yaml")
+    s.object.shape = Box(size=[side, side, 0.14])
+    s.object.initial_xy = [-abs_x, PALM_EDGE_Y + clearance + side / 2]
+    kin = FingertipKinematics.make(s)
+    q = preset_grasp(s, kin=kin)
+    squeeze = -float(np.min(pad_gaps(kin.pad_centers(q), np.asarray(s.object.initial_xy), 0.0,
+                                     s.object.shape)))
+    return approach_overlaps(s, [approach_stages(q)])[0] - squeeze
+
+
+def test_every_box_the_ranges_draw_is_grasped_without_clipping_it():
+    """The largest box the default ranges draw, at the corners and the middle of the start
+    ranges, is reached with no finger link deeper in it than the grasp's own squeeze (+0.5 mm);
+    a 60 mm box of the large-box ranges is clipped through its top far corner."""
+    r = GeneralizationRanges()
+    side = r.box_side[1]
+    for abs_x in (r.start_abs_x[0], np.mean(r.start_abs_x), r.start_abs_x[1]):
+        for clearance in (r.start_clearance[0], np.mean(r.start_clearance),
+                          r.start_clearance[1]):
+            excess = _approach_depth_beyond_squeeze(side, abs_x, clearance)
+            assert excess < 0.0005, (abs_x, clearance, excess)
+    large = load_ranges("diagrams/generalization_large_boxes.yaml")
+    assert large.box_side == [0.06, 0.075] and large.mass == r.mass
+    assert _approach_depth_beyond_squeeze(large.box_side[0], 0.045, 0.015) > 0.002
+
+
+def test_shapes_select_the_seeds_whose_object_is_of_that_shape(tmp_path):
+    base = load_scenario("diagrams/realistic.yaml")
+    seeds = parse_seeds("10000:10010", 0)
+    every = make_generalization_jobs(base, GeneralizationRanges(), ["proximity"], seeds, tmp_path)
+    boxes = make_generalization_jobs(base, GeneralizationRanges(), ["proximity"], seeds, tmp_path,
+                                     shapes=("box",))
+    assert [j.seed for j in boxes] == [j.seed for j in every if j.task["shape"] == "box"]
+    assert 0 < len(boxes) < len(every)
+    assert boxes[0].replay_path is not None and all(j.replay_path is None for j in boxes[1:])

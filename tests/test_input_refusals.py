@@ -101,6 +101,7 @@ def no_trial(monkeypatch):
     (["trial", "--scenario-text", "{tof: {rate_hz: 0}}"], ["tof.rate_hz", "0"]),
     (["experiment", "--scenario-text", "{object: {mass: heavy}}"], ["object.mass", "heavy"]),
     (["generalize", "--scenario-text", "estimator: ["], ["--scenario-text", "malformed"]),
+    (["generalize", "--shapes", "box,sphere"], ["--shapes", "sphere"]),
     (["sim", "--duration", "0"], ["--duration", "0"]),
     (["bench", "pf", "--particles", "0"], ["--particles", "0"]),
     (["bench", "pf", "--steps", "-3"], ["--steps", "-3"]),

@@ -212,6 +212,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         trials: int = typer.Option(20, help="Objects and tasks (one per seed) per sensing mode."),
         seeds: str = typer.Option("tuning", help=SEEDS_HELP),
         sensing: str = typer.Option("proximity", help="Comma-separated modes."),
+        shapes: str = typer.Option("box,cylinder", help="Comma-separated shapes to run (box, cylinder): a seed whose drawn object is of another shape is skipped."),
         out: Path = typer.Option(Path("out/generalization"), help="Output directory (as `experiment`)."),
         replays: bool = typer.Option(True, help="Write the first trial of each mode as an HTML replay."),
         workers: int = typer.Option(1, help="Local worker processes."),
@@ -222,8 +223,19 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         """The generalization benchmark: an object (cylinder or box), its mass, a start and a
         goal drawn per seed from stated ranges; success with its interval, pose error, and
         where failures come from (estimate lost, controller stalled)."""
-        from drake_hand.experiments.generalization import load_ranges, make_generalization_jobs
+        from drake_hand.experiments.generalization import (
+            SHAPES,
+            load_ranges,
+            make_generalization_jobs,
+        )
         from drake_hand.scenario import ScenarioError, default_scenario_path
+
+        shape_set = tuple(x.strip() for x in shapes.split(","))
+        bad = [x for x in shape_set if x not in SHAPES]
+        if bad or not shape_set:
+            typer.echo(f"error: --shapes = {shapes!r}: each must be one of {', '.join(SHAPES)}",
+                       err=True)
+            raise typer.Exit(2)
 
         base_path = scenario or default_scenario_path().parent / "realistic.yaml"
         s = load_scenario_or_exit(base_path, scenario_text)
@@ -236,7 +248,7 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         out.mkdir(parents=True, exist_ok=True)
         try:
             jobs = make_generalization_jobs(s, r, modes, seed_set, out, replays=replays,
-                                            max_time=duration)
+                                            max_time=duration, shapes=shape_set)
         except ScenarioError as e:
             typer.echo(f"error: a drawn task is invalid: {e} (check --ranges)", err=True)
             raise typer.Exit(2)

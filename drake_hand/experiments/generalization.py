@@ -29,7 +29,13 @@ class GeneralizationRanges:
 
     box_fraction: float = 0.3
     cylinder_radius: list[float] = dc.field(default_factory=lambda: [0.035, 0.05])
-    box_side: list[float] = dc.field(default_factory=lambda: [0.06, 0.075])
+    # Boxes the hand reaches without clipping them: up to a 45 mm side, the approach passes no
+    # deeper into the box than the grasp's own 2 mm squeeze at every start these ranges draw;
+    # from 47.5 mm the far finger's curled pad passes 3-8 mm through the top far corner
+    # (docs/analysis/generalization/reachable_boxes.py, tests/test_generalization.py). The
+    # benchmark's first six evaluation sets drew 60-75 mm boxes, every one of them clipped:
+    # `--ranges diagrams/generalization_large_boxes.yaml`.
+    box_side: list[float] = dc.field(default_factory=lambda: [0.035, 0.045])
     height: list[float] = dc.field(default_factory=lambda: [0.12, 0.16])
     mass: list[float] = dc.field(default_factory=lambda: [0.10, 0.25])
     # start and goal |x| (m, the start on one side of the hand's bisecting plane, the goal on
@@ -94,18 +100,25 @@ def draw_task(base: Scenario, ranges: GeneralizationRanges, seed: int) -> tuple[
     return s, task
 
 
+SHAPES = ("box", "cylinder")
+
+
 def make_generalization_jobs(base: Scenario, ranges: GeneralizationRanges, modes, seed_set,
                              out_dir: Path, replays: bool = True,
-                             max_time: float | None = None) -> list:
-    """One TrialJob per (mode, seed), each with the seed's own scenario and its task."""
+                             max_time: float | None = None, shapes=SHAPES) -> list:
+    """One TrialJob per (mode, seed) whose drawn object's shape is in `shapes`, each with the
+    seed's own scenario and its task."""
     from drake_hand.experiments.machine import scenario_hash, scenario_yaml
     from drake_hand.experiments.runner import TrialJob
 
     out_dir = Path(out_dir)
     jobs = []
     for mode in modes:
-        for i, seed in enumerate(seed_set.seeds):
+        first = True
+        for seed in seed_set.seeds:
             s, task = draw_task(base, ranges, seed)
+            if task["shape"] not in shapes:
+                continue
             s.estimator.sensing = mode
             digest = scenario_hash(s)
             jobs.append(TrialJob(
@@ -113,6 +126,7 @@ def make_generalization_jobs(base: Scenario, ranges: GeneralizationRanges, modes
                 seed=int(seed), seed_set=seed_set.name,
                 result_path=str(out_dir / "trials" / f"{mode}_{seed}_{digest[:12]}.json"),
                 replay_path=(str(out_dir / "replays" / f"{mode}_{seed}.html")
-                             if replays and i == 0 else None),
+                             if replays and first else None),
                 max_time=max_time, task=task))
+            first = False
     return jobs
