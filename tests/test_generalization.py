@@ -133,20 +133,19 @@ def _approach_depth_beyond_squeeze(side, abs_x, clearance):
     return approach_overlaps(s, [approach_stages(q)])[0] - squeeze
 
 
-def test_every_box_the_ranges_draw_is_grasped_without_clipping_it():
-    """The largest box the default ranges draw, at the corners and the middle of the start
-    ranges, is reached with no finger link deeper in it than the grasp's own squeeze (+0.5 mm);
-    a 60 mm box of the large-box ranges is clipped through its top far corner."""
+def test_the_ranges_boxes_are_clipped_by_the_approach_and_45_mm_ones_are_not():
+    """The reach limit docs/results/reachable_boxes/ and docs/analysis/box_stall/ rest on: the
+    benchmark's smallest box (60 mm) started far from the palm is clipped through its top far
+    corner (a finger link passes more than 2 mm deeper into it than the grasp's squeeze), while
+    a 45 mm box at the corners and the middle of the start ranges is reached no deeper than the
+    squeeze (+0.5 mm)."""
     r = GeneralizationRanges()
-    side = r.box_side[1]
+    assert _approach_depth_beyond_squeeze(r.box_side[0], 0.045, r.start_clearance[1]) > 0.002
     for abs_x in (r.start_abs_x[0], np.mean(r.start_abs_x), r.start_abs_x[1]):
         for clearance in (r.start_clearance[0], np.mean(r.start_clearance),
                           r.start_clearance[1]):
-            excess = _approach_depth_beyond_squeeze(side, abs_x, clearance)
+            excess = _approach_depth_beyond_squeeze(0.045, abs_x, clearance)
             assert excess < 0.0005, (abs_x, clearance, excess)
-    large = load_ranges("diagrams/generalization_large_boxes.yaml")
-    assert large.box_side == [0.06, 0.075] and large.mass == r.mass
-    assert _approach_depth_beyond_squeeze(large.box_side[0], 0.045, 0.015) > 0.002
 
 
 def test_shapes_select_the_seeds_whose_object_is_of_that_shape(tmp_path):

@@ -14,14 +14,6 @@ from drake_hand.hand.kinematics import (
 from drake_hand.scenario import load_scenario
 
 
-def large_box_ranges():
-    """The generalization ranges with the 60-75 mm boxes of the benchmark's first six
-    evaluation sets, from which these tuning seeds' boxes were drawn."""
-    from drake_hand.experiments.generalization import load_ranges
-
-    return load_ranges("diagrams/generalization_large_boxes.yaml")
-
-
 @pytest.mark.parametrize("x", [-0.045, -0.02, 0.0, 0.02, 0.045])
 def test_both_pads_can_pinch_the_cylinder_along_the_path(x):
     s = load_scenario()
@@ -101,9 +93,9 @@ def test_box_grasp_keeps_each_pad_on_its_own_side_when_the_far_face_is_out_of_re
     grasp keeps each pad beyond its own face (the far pad at its joint limits, pressing deeper
     than `squeeze`) instead of letting both pads settle on the near face, where both contact
     residuals are met (docs/analysis/box_stall/README.md)."""
-    from drake_hand.experiments.generalization import draw_task
+    from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
 
-    s, task = draw_task(load_scenario("diagrams/realistic.yaml"), large_box_ranges(), seed)
+    s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
     assert task["shape"] == "box"
     kin = FingertipKinematics.make(s)
     c = kin.pad_centers(preset_grasp(s, kin=kin))
@@ -120,7 +112,7 @@ def test_least_overlap_approach_over_curls_only_where_it_clears_the_box_corner(s
     4.7 mm); box 7's hook is at the limits, where no path of the finger avoids the corner, and
     the cylinder of seed 0 is reached cleanly distal first (over-curl would pass 3.8 mm into
     it): both keep distal-first. The chosen steps end at the grasp."""
-    from drake_hand.experiments.generalization import draw_task
+    from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
     from drake_hand.hand.grasp import (
         approach_overlaps,
         approach_sequence,
@@ -130,7 +122,7 @@ def test_least_overlap_approach_over_curls_only_where_it_clears_the_box_corner(s
     )
     from drake_hand.hand.hand_sdf import JOINT_UPPER_LIMIT
 
-    s, task = draw_task(load_scenario("diagrams/realistic.yaml"), large_box_ranges(), seed)
+    s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
     q = preset_grasp(s)
     plain, curled = approach_overlaps(s, [approach_stages(q), approach_stages(q, over_curl=True)])
     assert (curled < plain - 0.0005) == over_curl, (plain, curled)

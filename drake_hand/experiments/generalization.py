@@ -29,13 +29,11 @@ class GeneralizationRanges:
 
     box_fraction: float = 0.3
     cylinder_radius: list[float] = dc.field(default_factory=lambda: [0.035, 0.05])
-    # Boxes the hand reaches without clipping them: up to a 45 mm side, the approach passes no
-    # deeper into the box than the grasp's own 2 mm squeeze at every start these ranges draw;
-    # from 47.5 mm the far finger's curled pad passes 3-8 mm through the top far corner
-    # (docs/analysis/generalization/reachable_boxes.py, tests/test_generalization.py). The
-    # benchmark's first six evaluation sets drew 60-75 mm boxes, every one of them clipped:
-    # `--ranges diagrams/generalization_large_boxes.yaml`.
-    box_side: list[float] = dc.field(default_factory=lambda: [0.035, 0.045])
+    # Every box of these sides is clipped at its start by the far finger's curled pad on its way
+    # to the grasp (it reaches the far face only as a hook), which presses the box onto the palm
+    # plate (docs/analysis/box_stall/); up to a 45 mm side the approach is clean, but such boxes
+    # are squeezed out of the pinch (docs/results/reachable_boxes/).
+    box_side: list[float] = dc.field(default_factory=lambda: [0.06, 0.075])
     height: list[float] = dc.field(default_factory=lambda: [0.12, 0.16])
     mass: list[float] = dc.field(default_factory=lambda: [0.10, 0.25])
     # start and goal |x| (m, the start on one side of the hand's bisecting plane, the goal on

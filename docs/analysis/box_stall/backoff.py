@@ -7,7 +7,7 @@ world station: the box's motion and the plate's and the far tip's contact forces
 import json, sys
 import numpy as np
 from drake_hand.scenario import load_scenario
-from drake_hand.experiments.generalization import draw_task, load_ranges
+from drake_hand.experiments.generalization import draw_task, GeneralizationRanges
 from drake_hand.experiments.trial import _seeded
 from drake_hand.experiments.wiring import held_station
 from drake_hand.hand.grasp import motor_angles_for
@@ -16,7 +16,7 @@ from drake_hand.station.world import station_scenario
 seed = int(sys.argv[1]); T = float(sys.argv[2])
 d = json.load(open(f"/tmp/box/diag_{seed}.json"))
 row = min(d["rows"], key=lambda r: abs(r["t"] - T))
-s, task = draw_task(load_scenario("diagrams/realistic.yaml"), load_ranges("diagrams/generalization_large_boxes.yaml"), seed)
+s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
 station = station_scenario(_seeded(s, seed), d["world"])
 q, m, obj = np.asarray(row["q"]), np.asarray(row["motors"]), np.asarray(row["true"])
 taut = motor_angles_for(s, q)

@@ -7,7 +7,7 @@ wedge?
 import json, sys
 import numpy as np
 from drake_hand.scenario import load_scenario
-from drake_hand.experiments.generalization import draw_task, load_ranges
+from drake_hand.experiments.generalization import draw_task, GeneralizationRanges
 from drake_hand.experiments.trial import _seeded
 from drake_hand.experiments.bench import rollout_fidelity, FIDELITY_ACTIONS
 from drake_hand.control.rollout import RolloutEngine
@@ -17,7 +17,7 @@ seed = int(sys.argv[1]); T = float(sys.argv[2])
 over = dict(a.split("=") for a in sys.argv[3:])  # controller.<field>=value overrides
 d = json.load(open(f"/tmp/box/diag_{seed}.json"))
 row = min(d["rows"], key=lambda r: abs(r["t"] - T))
-s, task = draw_task(load_scenario("diagrams/realistic.yaml"), load_ranges("diagrams/generalization_large_boxes.yaml"), seed)
+s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
 s.estimator.sensing = "proximity"
 s = _seeded(s, seed)
 for k, v in over.items():

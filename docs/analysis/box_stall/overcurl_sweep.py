@@ -9,7 +9,7 @@ import sys
 
 import numpy as np
 
-from drake_hand.experiments.generalization import draw_task, load_ranges
+from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
 from drake_hand.hand.grasp import approach_overlaps, approach_stages, preset_grasp
 from drake_hand.scenario import load_scenario
 
@@ -19,7 +19,7 @@ want = sys.argv[2] if len(sys.argv) > 2 else "box"
 base = load_scenario("diagrams/realistic.yaml")
 rows = []
 for seed in range(a, b):
-    sc, task = draw_task(base, load_ranges("diagrams/generalization_large_boxes.yaml"), seed)
+    sc, task = draw_task(base, GeneralizationRanges(), seed)
     if task["shape"] != want:
         continue
     q = preset_grasp(sc)

@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from drake_hand.experiments.generalization import draw_task, load_ranges
+from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
 from drake_hand.hand.grasp import finger_overlap, preset_grasp
 from drake_hand.hand.hand_sdf import JOINT_UPPER_LIMIT
 from drake_hand.scenario import load_scenario
@@ -20,7 +20,7 @@ from drake_hand.scenario import load_scenario
 seed = int(sys.argv[1])
 assert seed < 10000, "tuning seeds only"
 step = float(sys.argv[2]) if len(sys.argv) > 2 else 0.08
-sc, task = draw_task(load_scenario("diagrams/realistic.yaml"), load_ranges("diagrams/generalization_large_boxes.yaml"), seed)
+sc, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
 q_grasp = preset_grasp(sc)
 far = 0 if sc.object.initial_xy[0] < 0 else 1  # the finger on the object's side pushes it across
 overlap = finger_overlap(sc)

@@ -7,7 +7,7 @@ the preset grasp's pad gaps and whether its far face is beyond the hook's reach.
 import sys
 import numpy as np
 from drake_hand.scenario import load_scenario
-from drake_hand.experiments.generalization import draw_task, load_ranges
+from drake_hand.experiments.generalization import draw_task, GeneralizationRanges
 from approach_overlap import deepest_approach_overlap
 from drake_hand.hand.grasp import preset_grasp
 from drake_hand.hand.kinematics import FingertipKinematics, pad_gaps
@@ -16,7 +16,7 @@ a, b = (int(v) for v in sys.argv[1].split(":"))
 assert b <= 10000
 base = load_scenario("diagrams/realistic.yaml")
 for seed in range(a, b):
-    sc, task = draw_task(base, load_ranges("diagrams/generalization_large_boxes.yaml"), seed)
+    sc, task = draw_task(base, GeneralizationRanges(), seed)
     if (task["shape"] == "box") == (len(sys.argv) > 2 and sys.argv[2] == "cylinders"):
         continue
     kin = FingertipKinematics.make(sc)

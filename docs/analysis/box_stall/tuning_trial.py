@@ -3,7 +3,7 @@ seed's drawn task on `diagrams/realistic.yaml` with proximity sensing, its world
 seed (with `world_overrides` replacing drawn values), the trial Diagram and an initialized
 StationSimulator. Imported by the scripts beside it (`python docs/analysis/box_stall/X.py`).
 """
-from drake_hand.experiments.generalization import draw_task, load_ranges
+from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
 from drake_hand.experiments.trial import _seeded, build_trial_diagram
 from drake_hand.scenario import load_scenario
 from drake_hand.station.brakes import StationSimulator
@@ -14,7 +14,7 @@ def start_closed_loop(seed: int, calibration: str | None = None, world_overrides
     """(task, world, parts, sim) for tuning seed `seed` (< 10000); `calibration` sets
     `estimator.calibration`, `world_overrides` {name: value} replace the drawn world's."""
     assert seed < 10000, "tuning seeds only"
-    s, task = draw_task(load_scenario("diagrams/realistic.yaml"), load_ranges("diagrams/generalization_large_boxes.yaml"), seed)
+    s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
     s.estimator.sensing = "proximity"
     s = _seeded(s, seed)
     if calibration is not None:

@@ -8,13 +8,13 @@ world's object-table friction (the other world draws unchanged), `old_grasp=FILE
 import json, sys
 import numpy as np
 from drake_hand.scenario import load_scenario
-from drake_hand.experiments.generalization import draw_task, load_ranges
+from drake_hand.experiments.generalization import draw_task, GeneralizationRanges
 from drake_hand.experiments.trial import run_trial
 
 seed = int(sys.argv[1]); duration = float(sys.argv[2])
 over = dict(a.split("=") for a in sys.argv[3:])
 assert seed < 10000
-s, task = draw_task(load_scenario("diagrams/realistic.yaml"), load_ranges("diagrams/generalization_large_boxes.yaml"), seed)
+s, task = draw_task(load_scenario("diagrams/realistic.yaml"), GeneralizationRanges(), seed)
 s.estimator.sensing = "proximity"
 if "clear" in over:
     s.object.initial_xy = [s.object.initial_xy[0], s.object.initial_xy[1] + float(over["clear"]) / 1e3]

@@ -22,7 +22,7 @@ import sys
 import numpy as np
 from scipy.stats import fisher_exact
 
-from drake_hand.experiments.generalization import draw_task, load_ranges
+from drake_hand.experiments.generalization import GeneralizationRanges, draw_task
 from drake_hand.hand.grasp import JOINT_UPPER_LIMIT, approach_overlaps, approach_stages, preset_grasp
 from drake_hand.scenario import load_scenario
 from table_friction_load import _mwu, load_rows  # this folder's script: the trials' rows
@@ -34,7 +34,7 @@ def main(run_dirs):
     base = load_scenario("diagrams/realistic.yaml")
     rows = [r for r in load_rows(run_dirs) if r["shape"] == "box"]
     for r in rows:
-        sc, task = draw_task(base, load_ranges("diagrams/generalization_large_boxes.yaml"), r["seed"])
+        sc, task = draw_task(base, GeneralizationRanges(), r["seed"])
         far_face_mm = (abs(task["start_xy"][0]) + task["size_m"][0] / 2) * 1e3
         assert task["shape"] == "box" and np.isclose(far_face_mm, r["far_face_mm"]), r["seed"]
         q = preset_grasp(sc)
