@@ -69,3 +69,24 @@ def test_fiducial_pairs_have_no_pose_error_but_the_other_tests(tmp_path):
     out = CliRunner().invoke(app, ["compare", str(a), str(b), "--sensing", "fiducial"])
     assert out.exit_code == 0, out.output
     assert "pose error mean n/a" in out.output
+
+
+def test_two_modes_pair_by_seed_from_one_directory(tmp_path):
+    """`sensing_b`: A's proximity trials against B's fiducial ones on the same seeds (here one
+    experiment directory holding both modes); the other modes' trials stay out."""
+    d = tmp_path / "e"
+    for k in range(8):
+        _write(d, k, k >= 4, 2.0, 10.0, 5.0, sensing="proximity")
+        _write(d, k, k >= 1, None, 9.0, 4.0, sensing="fiducial")
+    _write(d, 3, True, 9.0, 1.0, 1.0, sensing="tactile")
+    r = paired_trials(d, d, "proximity", "fiducial")
+    assert r["sensing_b"] == "fiducial" and r["seeds"] == list(range(8))
+    assert r["a_side"]["successes"] == 4 and r["b_side"]["successes"] == 7
+    assert r["mcnemar_exact"] == {"only_a_succeeded": 0, "only_b_succeeded": 3, "p": 0.25}
+    assert r["wilcoxon"]["n"] == 0  # fiducial has no pose error
+    out = CliRunner().invoke(app, ["compare", str(d), str(d), "--sensing-b", "fiducial"])
+    assert out.exit_code == 0, out.output
+    assert "A " in out.output and "(proximity): 4/8" in out.output
+    assert "(fiducial): 7/8" in out.output
+    bad = CliRunner().invoke(app, ["compare", str(d), str(d), "--sensing-b", "sonar"])
+    assert bad.exit_code == 2 and "--sensing-b" in bad.output and "sonar" in bad.output

@@ -284,6 +284,7 @@ def _register_compare(app: typer.Typer) -> None:
         b: Path = typer.Argument(..., help="Another one, to compare with A seed by seed."),
         json_out: Optional[Path] = typer.Option(None, "--json", help="Write the results here."),
         sensing: str = typer.Option("proximity", help="The sensing mode to pair."),
+        sensing_b: Optional[str] = typer.Option(None, help="B's sensing mode, when it is not A's (two modes on the same seeds; A and B may be one directory)."),
     ):
         """Two experiments paired by seed: successes (McNemar's exact test), pose error, goal
         distance and execution time (Wilcoxon signed-rank), failure causes, beams on the
@@ -293,12 +294,13 @@ def _register_compare(app: typer.Typer) -> None:
         for name, d in (("A", a), ("B", b)):
             if not (Path(d) / "trials").is_dir():
                 fail(f"{name} = {str(d)!r}: no trials/ folder (an experiment's --out)")
-        if sensing not in Sensing.__members__:
-            fail(f"--sensing: unknown mode {sensing!r} (proximity, tactile, fiducial)")
+        for flag, mode in (("--sensing", sensing), ("--sensing-b", sensing_b)):
+            if mode is not None and mode not in Sensing.__members__:
+                fail(f"{flag}: unknown mode {mode!r} (proximity, tactile, fiducial)")
         check_writable("--json", json_out)
-        r = paired_trials(a, b, sensing)
+        r = paired_trials(a, b, sensing, sensing_b)
         if not r["seeds"]:
-            fail(f"A and B share no {sensing} trial (no seed in both)")
+            fail(f"A's {sensing} and B's {r['sensing_b']} trials share no seed")
         for line in summary_lines(r):
             typer.echo(line)
         write_json(json_out, r)

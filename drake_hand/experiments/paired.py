@@ -1,8 +1,10 @@
 """Two experiments compared seed by seed (`drake-hand compare A B`).
 
 Each argument is an experiment's `--out` directory (`experiment` or `generalize`); trials of one
-sensing mode that both ran (same seed) form the pairs. Trials are chaotic, so a design
-comparison rests on paired tests over many seeds:
+sensing mode that both ran (same seed) form the pairs, or of A's mode against B's
+(`sensing_b`: two modes on the same tasks and worlds, e.g. fiducial against proximity, from one
+directory or two). Trials are chaotic, so a design comparison rests on paired tests over many
+seeds:
 
 - success: counts, and McNemar's exact test on the discordant pairs (seeds where exactly one
   side succeeded; `scipy.stats.binomtest` with p = 1/2, two-sided);
@@ -53,9 +55,11 @@ def _wilcoxon(a, b, name: str) -> dict:
     return out
 
 
-def paired_trials(dir_a, dir_b, sensing: str = "proximity") -> dict:
-    """The comparison described in the module docstring, as a JSON-ready dict."""
-    a, b = load_trials(dir_a, sensing), load_trials(dir_b, sensing)
+def paired_trials(dir_a, dir_b, sensing: str = "proximity", sensing_b: str | None = None) -> dict:
+    """The comparison described in the module docstring, as a JSON-ready dict: A's trials of
+    `sensing` against B's of `sensing_b` (default: the same mode)."""
+    sensing_b = sensing_b or sensing
+    a, b = load_trials(dir_a, sensing), load_trials(dir_b, sensing_b)
     seeds = sorted(set(a) & set(b))
 
     def side(runs) -> dict:
@@ -81,7 +85,8 @@ def paired_trials(dir_a, dir_b, sensing: str = "proximity") -> dict:
             "per_seed": per_seed,
         }
 
-    out = {"a": str(dir_a), "b": str(dir_b), "sensing": sensing, "seeds": seeds,
+    out = {"a": str(dir_a), "b": str(dir_b), "sensing": sensing, "sensing_b": sensing_b,
+           "seeds": seeds,
            "a_side": side(a), "b_side": side(b)}
     only_a = sum(bool(a[k]["success"]) and not b[k]["success"] for k in seeds)
     only_b = sum(bool(b[k]["success"]) and not a[k]["success"] for k in seeds)
@@ -111,7 +116,9 @@ def summary_lines(r: dict) -> list[str]:
         err = v["avg_pose_error_mm_mean"]
         failures = ", ".join(f"{c} {k}" for c, k in sorted(v["causes"].items())
                              if c != "success") or "none"
-        lines.append(f"{label} {r[key[0]]}: {v['successes']}/{n} successes (failures: {failures}),"
+        mode = r["sensing"] if label == "A" else r.get("sensing_b", r["sensing"])
+        lines.append(f"{label} {r[key[0]]} ({mode}): {v['successes']}/{n} successes "
+                     f"(failures: {failures}),"
                      f" pose error mean {'n/a' if err is None else f'{err:.2f} mm'}, estimate "
                      f"lost in {v['estimate_lost']}, beams on the object "
                      f"{'n/a' if beams is None else f'{beams:.2f}'} of 8")
