@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 from drake_hand.estimation.particle_filter import ParticleFilterEstimator
-from drake_hand.experiments.metrics import TrialSeries, lost_episodes, summarize
+from drake_hand.experiments.metrics import (
+    NEES_99,
+    TrialSeries,
+    estimate_consistency,
+    lost_episodes,
+    summarize,
+)
 from drake_hand.hand.grasp import preset_grasp
 from drake_hand.scenario import load_scenario
 
@@ -30,6 +36,31 @@ def test_beams_on_object_counts_beams_at_the_estimate():
     ctx = est.CreateDefaultContext()
     ctx.get_mutable_abstract_state(0).set_value(at_truth)
     assert est.GetOutputPort("beams_on_object").Eval(ctx)[0] == n_true
+
+
+def test_estimate_consistency_against_the_chi_square_answers():
+    """An estimate whose errors are drawn from its own reported spread is consistent (the
+    error-to-spread median sqrt(median chi2_2 / 2) = sqrt(ln 2) = 0.83, 1 % outside the 99 %
+    ellipse); the same errors with a spread ten times too small are overconfident (the ratio
+    ten times larger, nearly every sample outside)."""
+    rng = np.random.default_rng(3)
+    n = 20000
+    t = np.arange(n) * 0.01
+    std = np.column_stack([np.full(n, 0.002), np.full(n, 0.004)])
+    true = np.zeros((n, 2))
+    est = true + rng.normal(size=(n, 2)) * std
+    c = estimate_consistency(t, true, est, std, first_contact_time=0.0)
+    assert c["error_to_spread_median"] == pytest.approx(np.sqrt(np.log(2)), rel=0.03)
+    assert c["error_outside_99_fraction"] == pytest.approx(0.01, abs=0.003)
+    over = estimate_consistency(t, true, est, std / 10, first_contact_time=0.0)
+    assert over["error_to_spread_median"] == pytest.approx(10 * np.sqrt(np.log(2)), rel=0.03)
+    assert over["error_outside_99_fraction"] > 0.9
+    # only the manipulation counts; the value at first contact is that sample's
+    late = estimate_consistency(t, true, est, std, first_contact_time=t[5000])
+    z = (est[5000] - true[5000]) / std[5000]
+    assert late["error_to_spread_at_contact"] == pytest.approx(np.sqrt(z @ z / 2))
+    assert NEES_99 == pytest.approx(-2 * np.log(0.01))  # chi2 with 2 dof: exponential
+    assert estimate_consistency(t, true, est, std, None)["error_to_spread_median"] is None
 
 
 def test_lost_episodes():
@@ -54,8 +85,10 @@ def test_summary_reports_lost_estimate():
     m = summarize(series, [0.1, 0.0], 0.5, None, "proximity")
     assert m["estimate_lost"] and m["estimate_lost_at_s"] == pytest.approx(2.0)
     assert m["estimate_lost_duration_s"] == pytest.approx(3.9)
+    assert m["error_outside_99_fraction"] == pytest.approx(40 / 55)  # 15 mm at a 1 mm spread
     m = summarize(series, [0.1, 0.0], 0.5, None, "fiducial")
     assert not m["estimate_lost"] and m["estimate_lost_duration_s"] == 0.0
+    assert m["error_to_spread_median"] is None
 
 
 def test_spread_ellipse_axes_and_turn():

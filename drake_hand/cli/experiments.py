@@ -34,6 +34,10 @@ def _summary_lines(r: dict) -> list[str]:
         f"sensing            {r['sensing']} (seed {r['seed']}, {r.get('seed_set', '?')})",
         f"success            {'yes' if r['success'] else 'no'}",
         f"avg pose error     {f(r['avg_pose_error_mm'], ' mm')}",
+        f"error / spread     {f(r.get('error_to_spread_median'), '')} median (0.83 when the "
+        f"spread covers the error), {f(r.get('error_outside_99_fraction'), '', '{:.0%}')} of "
+        f"samples outside the 99 % ellipse; at first contact "
+        f"{f(r.get('error_to_spread_at_contact'), '', '{:.1f}')}",
         f"final goal dist    {f(r['final_goal_distance_mm'], ' mm')} "
         f"(horizontal {f(r['final_horizontal_error_mm'], ' mm')})",
         f"execution time     {f(r['execution_time_s'], ' s', '{:.1f}')} from first contact "

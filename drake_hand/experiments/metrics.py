@@ -11,7 +11,14 @@
 - execution time: from first contact to success (or to the end of a failed trial);
 - estimate lost: the estimate's planar error stays above 10 mm for more than 2 s after first
   contact (`lost_episodes`); the summary gives the first such episode's start and the time
-  spent lost in all of them.
+  spent lost in all of them;
+- estimate consistency (`estimate_consistency`): whether the filter's spread covers its error,
+  the normalized estimation error squared of each sample, NEES = (e_x / s_x)^2 + (e_y / s_y)^2
+  (e the estimate's error, s its reported standard deviation per axis), over the manipulation:
+  its median as an error-to-spread ratio sqrt(NEES / 2) (0.83 for a consistent Gaussian
+  estimate) and the share of samples outside the estimate's 99 % ellipse (NEES above the
+  chi-square 99 % point with 2 degrees of freedom: 1 % when consistent), and the ratio at first
+  contact, where the controller's close phase acts on the estimate.
 """
 
 from __future__ import annotations
@@ -19,6 +26,7 @@ from __future__ import annotations
 import dataclasses as dc
 
 import numpy as np
+from scipy import stats
 
 
 @dc.dataclass
@@ -94,6 +102,37 @@ def lost_episodes(t, err, threshold: float = LOST_ERROR, min_duration: float = L
     return out
 
 
+# NEES above this: the error outside the estimate's 99 % ellipse (chi-square, 2 dof)
+NEES_99 = float(stats.chi2.ppf(0.99, df=2))
+
+
+def nees(true_xy, est_xy, est_std) -> np.ndarray:
+    """Normalized estimation error squared per sample (est_std (n, 2), m; a zero spread gives
+    inf for any error)."""
+    e = np.asarray(est_xy, float) - np.asarray(true_xy, float)
+    s = np.asarray(est_std, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(s > 0, e / s, np.where(e == 0, 0.0, np.inf))
+    return np.sum(z * z, axis=-1)
+
+
+def estimate_consistency(t, true_xy, est_xy, est_std, first_contact_time) -> dict:
+    """The consistency metrics of the module docstring (None without a spread or a contact)."""
+    t = np.asarray(t, float)
+    none = {"error_to_spread_median": None, "error_outside_99_fraction": None,
+            "error_to_spread_at_contact": None}
+    if first_contact_time is None or not len(est_std) or len(est_std) != len(t):
+        return none
+    n = nees(true_xy, est_xy, est_std)
+    after = t >= first_contact_time
+    if not after.any():
+        return none
+    at_contact = int(np.argmax(after))
+    return {"error_to_spread_median": float(np.median(np.sqrt(n[after] / 2))),
+            "error_outside_99_fraction": float(np.mean(n[after] > NEES_99)),
+            "error_to_spread_at_contact": float(np.sqrt(n[at_contact] / 2))}
+
+
 def summarize(series: TrialSeries, goal_xy, first_contact_time: float | None,
               success_time: float | None, sensing: str, success_axis: str = "x") -> dict:
     """The metrics of one trial (mm, s), as in the paper's table."""
@@ -106,7 +145,10 @@ def summarize(series: TrialSeries, goal_xy, first_contact_time: float | None,
     end = success_time if success_time is not None else (t[-1] if len(t) else np.nan)
     lost = (lost_episodes(t[after], err[after] * 1e-3)
             if sensing != "fiducial" and after.any() else [])
+    consistency = (estimate_consistency(t, true_xy, est_xy, series.est_std, first_contact_time)
+                   if sensing != "fiducial" else estimate_consistency(t, [], [], [], None))
     return {
+        **consistency,
         "estimate_lost": bool(lost),
         "estimate_lost_at_s": lost[0][0] if lost else None,
         "estimate_lost_duration_s": float(sum(d for _, d in lost)),
