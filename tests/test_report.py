@@ -173,3 +173,30 @@ def test_bench_marks_the_rounds_a_slowed_machine_ran_and_keeps_every_decision():
     assert speed_probe_ms() > 0
     steal, total = cpu_steal_jiffies() or (0, 1)
     assert 0 <= steal <= total
+
+
+def test_consistency_summary_per_mode_from_the_series():
+    """The report's estimate consistency: medians over a mode's trials of the metrics
+    recomputed from each series; a trial whose errors are 10x its spread reads 10x the
+    consistent one's ratio; fiducial and spread-less (older) series are left out."""
+    from drake_hand.experiments.report import consistency_lines, consistency_summary
+
+    rng = np.random.default_rng(1)
+    t = np.arange(0.0, 60.0, 0.01)
+    std = np.full((len(t), 2), 0.002)
+
+    def trial(sensing, scale):
+        est = rng.normal(size=(len(t), 2)) * std * scale
+        return {"sensing": sensing, "first_contact_time_s": 0.0,
+                "series": {"t": t.tolist(), "true_xy": np.zeros((len(t), 2)).tolist(),
+                           "est_xy": est.tolist(), "est_std": std.tolist()}}
+
+    results = [trial("proximity", 1.0) for _ in range(3)] + [trial("tactile", 10.0)]
+    results += [trial("fiducial", 1.0), _result("proximity", 3.0, 7.0, 20.0)]
+    c = consistency_summary(results)
+    assert set(c) == {"proximity", "tactile"} and c["proximity"]["trials"] == 3
+    assert c["proximity"]["error_to_spread_median"] == pytest.approx(np.sqrt(np.log(2)), rel=0.05)
+    assert c["proximity"]["error_outside_99_fraction"] == pytest.approx(0.01, abs=0.005)
+    assert c["tactile"]["error_to_spread_median"] == pytest.approx(
+        10 * np.sqrt(np.log(2)), rel=0.05)
+    assert "tactile: error / spread 8." in consistency_lines(c)[1]

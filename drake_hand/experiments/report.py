@@ -386,10 +386,14 @@ def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, ba
     test_lines = tests_text(comparisons)
     outcomes = outcome_texts(results, counts=failures)
     failure_lines = [f"{mode}: {text}" for mode, text in outcomes.items()]
+    consistency = consistency_summary(results)
     (out_dir / "tests.md").write_text(
         "".join(f"- {line}\n" for line in test_lines)
         + "\nOutcomes (experiments/failures.py):\n\n"
-        + "".join(f"- {line}\n" for line in failure_lines))
+        + "".join(f"- {line}\n" for line in failure_lines)
+        + ("\nEstimate consistency (experiments/metrics.py):\n\n"
+           + "".join(f"- {line}\n" for line in consistency_lines(consistency))
+           if consistency else ""))
     replay_paths = {j.sensing: Path(j.replay_path) for j in jobs
                     if j.replay_path and Path(j.replay_path).is_file()}
     summary = {
@@ -398,7 +402,7 @@ def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, ba
         "seed_set": seed_set.name, "seeds": list(seed_set.seeds),
         "seed_set_description": seed_set.describe(),
         "modes": summarize_modes(results), "comparisons": comparisons,
-        "failure_causes": failures, "outcomes": outcomes,
+        "failure_causes": failures, "outcomes": outcomes, "estimate_consistency": consistency,
         "by_shape": summarize_modes(shapes) if shapes else None,
         "table_markdown": table, "table_by_shape_markdown": shape_table, "tests": test_lines,
         "mann_whitney_u": comparisons.get("proximity_vs_tactile", {}),
@@ -412,6 +416,35 @@ def write_report(out_dir: Path, jobs, results, seed_set, scenario_label: str, ba
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     write_index(out_dir, summary, figures, replay_paths, [Path(j.result_path) for j in jobs])
     return summary
+
+
+def consistency_summary(results) -> dict:
+    """{mode: {"trials", "error_to_spread_median", "error_outside_99_fraction"}}: the medians over
+    a mode's trials of their estimate-consistency metrics (`metrics.estimate_consistency`,
+    recomputed from each trial's series, so older trial files count too); modes without a
+    spread (fiducial) are left out."""
+    from drake_hand.experiments.metrics import estimate_consistency
+
+    per_mode: dict = {}
+    for r in results:
+        s = r.get("series", {})
+        c = estimate_consistency(s.get("t", []), s.get("true_xy", []), s.get("est_xy", []),
+                                 s.get("est_std", []), r.get("first_contact_time_s"))
+        if r.get("sensing") != "fiducial" and c["error_to_spread_median"] is not None:
+            per_mode.setdefault(r["sensing"], []).append(c)
+    return {mode: {"trials": len(cs),
+                   "error_to_spread_median": float(np.median(
+                       [c["error_to_spread_median"] for c in cs])),
+                   "error_outside_99_fraction": float(np.median(
+                       [c["error_outside_99_fraction"] for c in cs]))}
+            for mode, cs in per_mode.items()}
+
+
+def consistency_lines(summary: dict) -> list[str]:
+    return [f"{mode}: error / spread {v['error_to_spread_median']:.2f} (0.83 when the spread "
+            f"covers the error), {v['error_outside_99_fraction']:.0%} of samples outside the "
+            f"99 % ellipse (1 % when it does); medians over {v['trials']} trials"
+            for mode, v in summary.items()]
 
 
 def rebuild_report(out_dir: Path, title: str = "experiment", goal_xy=None) -> dict:
