@@ -120,17 +120,13 @@ def test_outcomes_count_lost_estimates_that_still_reached_the_goal():
 def _approach_depth_beyond_squeeze(side, abs_x, clearance):
     """(m) how much deeper than the preset grasp's own squeeze a finger link passes into a box
     of `side` started at (-abs_x, clearance from the palm plate) during the approach."""
-    from drake_hand.hand.grasp import approach_overlaps, approach_stages, preset_grasp
-    from drake_hand.hand.kinematics import FingertipKinematics, pad_gaps
+    from drake_hand.hand.grasp import approach_depth_and_squeeze
 
     s = load_scenario("diagrams/realistic.yaml")
     s.object.shape = Box(size=[side, side, 0.14])
     s.object.initial_xy = [-abs_x, PALM_EDGE_Y + clearance + side / 2]
-    kin = FingertipKinematics.make(s)
-    q = preset_grasp(s, kin=kin)
-    squeeze = -float(np.min(pad_gaps(kin.pad_centers(q), np.asarray(s.object.initial_xy), 0.0,
-                                     s.object.shape)))
-    return approach_overlaps(s, [approach_stages(q)])[0] - squeeze
+    depth, squeeze = approach_depth_and_squeeze(s)
+    return depth - squeeze
 
 
 def test_the_ranges_boxes_are_clipped_by_the_approach_and_45_mm_ones_are_not():

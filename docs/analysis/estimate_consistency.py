@@ -4,7 +4,7 @@ recorded trial files (no run): per trial the error-to-spread median over the man
 (1 % when consistent) and the ratio at first contact; printed per group as medians over the
 trials. Run from the repository root:
 
-    python docs/analysis/estimate_consistency.py NAME=DIR[,DIR...] [NAME=DIR ...] [--sensing M]
+    python docs/analysis/estimate_consistency.py NAME=DIR[,DIR...] [NAME=DIR ...] [--sensing=M]
 """
 import glob
 import json

@@ -235,11 +235,8 @@ def register(app: typer.Typer, bench_app: typer.Typer) -> None:
         from drake_hand.scenario import ScenarioError, default_scenario_path
 
         shape_set = tuple(x.strip() for x in shapes.split(","))
-        bad = [x for x in shape_set if x not in SHAPES]
-        if bad or not shape_set:
-            typer.echo(f"error: --shapes = {shapes!r}: each must be one of {', '.join(SHAPES)}",
-                       err=True)
-            raise typer.Exit(2)
+        if any(x not in SHAPES for x in shape_set):
+            fail(f"--shapes = {shapes!r}: each must be one of {', '.join(SHAPES)}")
 
         base_path = scenario or default_scenario_path().parent / "realistic.yaml"
         s = load_scenario_or_exit(base_path, scenario_text)

@@ -145,8 +145,8 @@ def summarize(series: TrialSeries, goal_xy, first_contact_time: float | None,
     end = success_time if success_time is not None else (t[-1] if len(t) else np.nan)
     lost = (lost_episodes(t[after], err[after] * 1e-3)
             if sensing != "fiducial" and after.any() else [])
-    consistency = (estimate_consistency(t, true_xy, est_xy, series.est_std, first_contact_time)
-                   if sensing != "fiducial" else estimate_consistency(t, [], [], [], None))
+    consistency = estimate_consistency(t, true_xy, est_xy, series.est_std,
+                                       first_contact_time if sensing != "fiducial" else None)
     return {
         **consistency,
         "estimate_lost": bool(lost),

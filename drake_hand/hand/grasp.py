@@ -173,6 +173,19 @@ def approach_overlaps(scenario: Scenario, stage_lists, samples_per_stage: int = 
     return out
 
 
+def approach_depth_and_squeeze(scenario: Scenario, q_grasp=None,
+                               kin: FingertipKinematics | None = None) -> tuple[float, float]:
+    """(m, m) the deepest finger-object overlap on the distal-first approach to `q_grasp`
+    (default: the preset grasp) with the object at its initial pose (`approach_overlaps`), and
+    the grasp's own squeeze there (its deepest pad gap, made positive). An overlap beyond the
+    squeeze is the approach clipping the object on its way (docs/analysis/box_stall/)."""
+    kin = kin or FingertipKinematics.make(scenario)
+    q = preset_grasp(scenario, kin=kin) if q_grasp is None else np.asarray(q_grasp, float)
+    o = scenario.object
+    gaps = pad_gaps(kin.pad_centers(q), np.asarray(o.initial_xy), o.initial_theta, o.shape)
+    return approach_overlaps(scenario, [approach_stages(q)])[0], -float(np.min(gaps))
+
+
 # m: over-curl is taken where it passes this much less deep into the object than distal-first
 OVER_CURL_GAIN = 0.0005
 

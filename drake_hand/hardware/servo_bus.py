@@ -317,22 +317,22 @@ class ServoBus:
         return r is not None and r[0] == COMM_SUCCESS
 
     # --- cyclic I/O -------------------------------------------------------------------------------
+    def _sync_write(self, address: int, size: int, values) -> bool:
+        """Sync-write one signed little-endian `size`-byte value per servo at `address`; no reply
+        expected. True when the packet went out."""
+        gsw = GroupSyncWrite(self.port, self.ph, address, size)
+        for dxl_id, v in zip(self.ids, values):
+            gsw.addParam(dxl_id, list(int(v).to_bytes(size, "little", signed=True)))
+        return self._call(gsw.txPacket) == COMM_SUCCESS
+
     def write_goal_positions(self, rad: Sequence[float]) -> bool:
         """Sync-write Goal Position (address 116, 4 bytes) of every servo; no reply expected."""
-        gsw = GroupSyncWrite(self.port, self.ph, ADDR_GOAL_POSITION, 4)
-        for dxl_id, c in zip(self.ids, self.rad_to_counts(rad)):
-            gsw.addParam(dxl_id, list(int(c).to_bytes(4, "little", signed=True)))
-        r = self._call(gsw.txPacket)
-        return r == COMM_SUCCESS
+        return self._sync_write(ADDR_GOAL_POSITION, 4, self.rad_to_counts(rad))
 
     def write_goal_currents(self, units: Sequence[int]) -> bool:
         """Sync-write Goal Current (address 102, 2 bytes, raw 2.69 mA) of every servo; no
         reply expected."""
-        gsw = GroupSyncWrite(self.port, self.ph, ADDR_GOAL_CURRENT, 2)
-        for dxl_id, u in zip(self.ids, units):
-            gsw.addParam(dxl_id, list(int(u).to_bytes(2, "little", signed=True)))
-        r = self._call(gsw.txPacket)
-        return r == COMM_SUCCESS
+        return self._sync_write(ADDR_GOAL_CURRENT, 2, units)
 
     def read_state(self) -> ServoState:
         """Read present current/velocity/position (one rotated sync read, `STATE_READS`) and,

@@ -250,6 +250,15 @@ class StatusDecoder(LeafSystem):
 
 
 # ----------------------------------------------------------------------------- encoder
+def current_factor_input(port, context) -> np.ndarray:
+    """The value (2) of a station's optional `motor_current_factor` input port: 1 where it is
+    unconnected or not finite (the nominal servo.current_limit)."""
+    if not port.HasValue(context):
+        return np.ones(2)
+    f = np.asarray(port.Eval(context), float)
+    return np.where(np.isfinite(f), f, 1.0)
+
+
 class CommandEncoder(LeafSystem):
     """hand.* commands -> hand_command_t, with the stale rule.
 
@@ -294,12 +303,9 @@ class CommandEncoder(LeafSystem):
         return u, b, False
 
     def current_factor(self, context, held: bool) -> np.ndarray:
-        """The Goal Current factor to send (2): the input, or 1 (unconnected, not finite, or
-        while the command is `held`, as `command` says)."""
-        if held or not self._factor.HasValue(context):
-            return np.ones(2)
-        f = np.asarray(self._factor.Eval(context), float)
-        return np.where(np.isfinite(f), f, 1.0)
+        """The Goal Current factor to send (2): the input (`current_factor_input`), or 1 while
+        the command is `held`, as `command` says."""
+        return np.ones(2) if held else current_factor_input(self._factor, context)
 
     def _calc_message(self, context, out):
         u, b, held = self.command(context)

@@ -26,7 +26,7 @@ from drake_hand.scenario import Scenario
 from drake_hand.sensing.beams import BeamGeometry
 from drake_hand.sensing.encoders import QuantizedPositionSampler, joint_encoder_offsets
 from drake_hand.sensing.tof_system import ToFSensorSystem
-from drake_hand.station.hardware_interface import MakeHardwareInterface
+from drake_hand.station.hardware_interface import MakeHardwareInterface, current_factor_input
 
 STATION_NAME = "hand_station"
 
@@ -84,10 +84,7 @@ class MotorCommandLimiter(LeafSystem):
 
     def current_factor(self, context) -> np.ndarray:
         """The Goal Current factor in effect (2), clipped as the class docstring says."""
-        if not self._factor.HasValue(context):
-            return np.ones(2)
-        f = np.asarray(self._factor.Eval(context), float)
-        return np.clip(np.where(np.isfinite(f), f, 1.0), 0.0, self._factor_max)
+        return np.clip(current_factor_input(self._factor, context), 0.0, self._factor_max)
 
     def _calc_desired(self, context, output: BasicVector):
         d = np.array(context.get_discrete_state(self._desired).get_value())

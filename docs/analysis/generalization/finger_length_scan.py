@@ -16,28 +16,25 @@ import sys
 import numpy as np
 
 import drake_hand.hand.hand_sdf as hand_sdf
-from drake_hand.experiments.generalization import GeneralizationRanges
-from drake_hand.hand.grasp import approach_overlaps, approach_stages, preset_grasp
+from drake_hand.hand.grasp import approach_depth_and_squeeze, preset_grasp
 from drake_hand.hand.hand_sdf import PALM_EDGE_Y
-from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics, pad_gaps
+from drake_hand.hand.kinematics import PAD_RADIUS, FingertipKinematics
 from drake_hand.scenario import Box, Cylinder, load_scenario
 
-r = GeneralizationRanges()
 base = load_scenario("diagrams/realistic.yaml")
 base.fingertip.tof_arc_tilt_deg += 1e-6
 
 
-def excess(shape, abs_x, clearance):
+def excess(kin, shape, abs_x, clearance):
+    """(m beyond the squeeze, pads on their own sides) for `shape` started at -abs_x."""
     sc = copy.deepcopy(base)
     sc.object.shape = shape
     half = shape.size[0] / 2 if isinstance(shape, Box) else shape.radius
     sc.object.initial_xy = [-abs_x, PALM_EDGE_Y + clearance + half]
-    kin = FingertipKinematics.make(sc)
     q = preset_grasp(sc, kin=kin)
-    gaps = pad_gaps(kin.pad_centers(q), np.asarray(sc.object.initial_xy), 0.0, sc.object.shape)
     c = kin.pad_centers(q)
-    sides_ok = c[0][0] < -abs_x < c[1][0]
-    return approach_overlaps(sc, [approach_stages(q)])[0] + float(np.min(gaps)), sides_ok
+    depth, squeeze = approach_depth_and_squeeze(sc, q, kin=kin)
+    return depth - squeeze, c[0][0] < -abs_x < c[1][0]
 
 
 def paper_task_ok():
@@ -63,10 +60,11 @@ print("L0 L1 L_TIP | paper task ok (worst pad residual mm) | boxes clipped > 0.5
 for arg in sys.argv[1:]:
     hand_sdf.L0, hand_sdf.L1, hand_sdf.L_TIP = (float(v) / 1e3 for v in arg.split(","))
     ok, resid = paper_task_ok()
-    boxes = [excess(Box(size=[side, side, 0.14]), ax, c)
+    kin = FingertipKinematics.make(base)  # the patched hand alone
+    boxes = [excess(kin, Box(size=[side, side, 0.14]), ax, c)
              for side in (0.06, 0.0675, 0.075) for ax in (0.03, 0.04, 0.05)
              for c in (0.002, 0.0085, 0.015)]
-    cyl = [excess(Cylinder(radius=rad, height=0.14), ax, c)
+    cyl = [excess(kin, Cylinder(radius=rad, height=0.14), ax, c)
            for rad in (0.035, 0.05) for ax in (0.03, 0.05) for c in (0.002, 0.0085, 0.015)]
     bx = np.array([e for e, _ in boxes]); cx = np.array([e for e, _ in cyl])
     print(f"{arg} | {ok} ({resid*1e3:.2f}) | {int((bx > 5e-4).sum())}, {bx.max()*1e3:.1f}, "
