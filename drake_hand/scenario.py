@@ -318,6 +318,13 @@ class ControllerConfig:
     # joints to their limit first, where a kinematic sweep says it passes less deep into the
     # object: a box reached by a hook short of the joint limits).
     approach_path: str = "distal_first"
+    # Close-phase contact from the servos (beyond the paper; 0 = off): the close phase also
+    # stops winding a finger once its tendon tension has risen by this much (N) since the close
+    # began, read from the servo's position lag (last command minus measured spool angle,
+    # times servo.kp / tendon.spool_radius): the pad pressing on the object wherever the
+    # estimate puts it. Off, a finger winds until its pad touches the object at the estimate,
+    # and an estimate off away from a finger that already touches lets it shove the object.
+    close_contact_tension: float = 0.0
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
     # rollout_time_step; horizon * horizon_step is the lookahead (1.0 s). The controller
     # executes the plan's first 1 / (rate_hz * horizon_step) steps each period; with
@@ -883,6 +890,9 @@ def validate(s: Scenario) -> None:
         raise ScenarioError(f"controller.push_boost = {c.push_boost!r}: must be in [1, "
                             f"servo.current_boost_max = {s.servo.current_boost_max!r}]")
     _positive("controller.push_boost_decisions", c.push_boost_decisions)
+    if not (math.isfinite(c.close_contact_tension) and c.close_contact_tension >= 0):
+        raise ScenarioError(f"controller.close_contact_tension = {c.close_contact_tension!r}: "
+                            f"must be >= 0 (N; 0 = off)")
     _positive("controller.push_boost_release", c.push_boost_release)
     _one_of("controller.rollout_contact_approximation", c.rollout_contact_approximation,
             ("sap", "similar", "lagged"))

@@ -386,3 +386,41 @@ def test_latency_compensation_starts_rollouts_where_the_running_plan_ends(scenar
     # the pending plan winds the motors: the predicted start differs from the measured one
     motors = [j.position_start() for j in engine.handles.motors]
     assert np.max(np.abs(comp.x0[motors] - measured[motors])) > 1e-3
+
+
+def _close_phase_with_biased_estimate(scenario, offset_xy):
+    """Runs the approach and the close phase with the controller fed the true object pose plus
+    `offset_xy` (m; a biased estimate); returns (the object's true displacement from the
+    start to MPPI's first decision (m, (2,)), the controller's diagnostics then)."""
+    cl = ClosedLoop(scenario, workers=1, truth_offset=(*offset_xy, 0.0))
+    start = cl.out("sim.object_pose")[:2]
+    while cl.sim.context.get_time() < 10.0 and cl.diagnostics().phase != PHASE_MPPI:
+        cl.advance(0.1)
+    assert cl.diagnostics().phase == PHASE_MPPI, "the close phase never ended"
+    return cl.out("sim.object_pose")[:2] - start, cl.diagnostics()
+
+
+def test_close_phase_stops_a_finger_on_its_tendon_tension(scenario):
+    """An estimate 5 mm nearer the palm puts both pads' gaps at the estimate 5 mm beyond the
+    true object they already touch: the estimate alone lets both fingers wind on for the whole
+    close timeout and squeeze the object toward the palm; with close_contact_tension the
+    servos' lag stops them after one period. Unbiased, the estimate's touch ends the close
+    first and the tension never stops a finger."""
+    moved_off, d_off = _close_phase_with_biased_estimate(scenario, (0.0, -0.005))
+    assert np.linalg.norm(moved_off) > 0.005 and d_off.close_load_stops == 0
+    on = dc.replace(scenario, controller=dc.replace(scenario.controller,
+                                                    close_contact_tension=10.0))
+    moved_on, d_on = _close_phase_with_biased_estimate(on, (0.0, -0.005))
+    assert d_on.close_load_stops == 2
+    assert np.linalg.norm(moved_on) < 0.5 * np.linalg.norm(moved_off)
+    assert d_on.t_contact < d_off.t_contact - 2.0
+    _, d_true = _close_phase_with_biased_estimate(on, (0.0, 0.0))
+    assert d_true.close_load_stops == 0
+
+
+def test_close_contact_tension_is_refused_below_zero(scenario):
+    from drake_hand.scenario import ScenarioError, validate
+
+    scenario.controller.close_contact_tension = -1.0
+    with pytest.raises(ScenarioError, match="controller.close_contact_tension = -1.0"):
+        validate(scenario)

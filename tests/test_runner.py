@@ -22,7 +22,10 @@ def test_seed_sets():
     assert parse_seeds("5:8", 1).name == "tuning"
     assert parse_seeds("998:1002", 1).name == "custom"  # leaves the tuning set
     assert classify([3, 10001]) == "custom"
-    for bad in ("eval", "5:5", "8:5", "-1:3", "a:b"):
+    listed = parse_seeds("16,3,26", 1)
+    assert listed.seeds == (16, 3, 26) and listed.name == "tuning"
+    assert parse_seeds("10003,10001", 1).name == "evaluation"
+    for bad in ("eval", "5:5", "8:5", "-1:3", "a:b", "3,3", "3,", ",3", "3;4"):
         with pytest.raises(SeedError, match="--seeds"):
             parse_seeds(bad, 3)
     with pytest.raises(SeedError, match="tuning set"):

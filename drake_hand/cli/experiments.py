@@ -311,7 +311,8 @@ SCENARIO_TEXT_HELP = ("YAML text of scenario fields on top of the scenario file,
                       "hardware_sim --scenario_text, e.g. '{estimator: {still_contact_mm: 4}}'; "
                       "checked like a file (trial files record the merged scenario's hash, summary.json the text).")
 SEEDS_HELP = ("tuning (seeds 0-999: for choosing anything), evaluation (from 10000: for "
-              "reported results only) or A:B (seeds A..B-1; then --trials is ignored).")
+              "reported results only), A:B (seeds A..B-1) or A,B,... (those seeds); with A:B or a "
+              "list --trials is ignored.")
 
 
 def _check_run_options(sensing, seeds, trials, workers, duration):

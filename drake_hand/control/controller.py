@@ -14,7 +14,9 @@ Phases (`ControllerDiagnostics.phase`):
     of station/scripted.py).
   1 CLOSE: with the last stage's joints free, wind each finger's spool slowly until its pad
     touches the object (kinematic check: measured joints + estimated object pose, pad_gaps), at
-    most `close_timeout` s.
+    most `close_timeout` s. With controller.close_contact_tension > 0 a finger also stops once
+    its tendon tension, read from the servo's position lag, has risen by that much since the
+    close began (`ControllerDiagnostics.close_load_stops` counts the fingers it stopped).
   2 MPPI: hybrid MPPI at controller.rate_hz; the time of the switch (first contact) is
     `ControllerDiagnostics.t_contact` (-1 before).
 
@@ -105,6 +107,7 @@ class ControllerDiagnostics:
     damping_scale_max: float = 1.0  # the largest it has been
     current_factor: float = 1.0  # the Goal Current / servo.current_limit now (push_boost)
     boosted_decisions: int = 0  # MPPI decisions made with the current raised
+    close_load_stops: int = 0  # fingers the close phase stopped on their tendon tension
 
 
 DECISION_MODES = ("inline", "concurrent", "realtime")
@@ -163,6 +166,8 @@ class ControllerState:
     rng_counter: int = 0
     close_motor: np.ndarray = dc.field(default_factory=lambda: np.zeros(2))
     t_close: float = -1.0
+    close_lag0: np.ndarray | None = None  # rad, each servo's position lag when the close began
+    close_loaded: np.ndarray = dc.field(default_factory=lambda: np.zeros(2, bool))
     t_contact: float = -1.0
     predicted_dxy: np.ndarray = dc.field(default_factory=lambda: np.zeros(2))
     last_obj_xy: np.ndarray | None = None  # estimated object (x, y) at the last decision
@@ -242,6 +247,10 @@ class HybridMPPIController(LeafSystem):
         self._skip_approach = skip_approach
         servo = scenario.servo
         self._windup = 1.0 * servo.current_limit * servo.torque_constant / servo.kp  # rad
+        # The servo's position lag (rad) at which the tendon tension has risen by
+        # close_contact_tension (inf: off).
+        self._close_lag_rise = (c.close_contact_tension * scenario.tendon.spool_radius / servo.kp
+                                if c.close_contact_tension > 0 else np.inf)
         self._slack_margin = c.slack_margin  # rad of the motor
 
         self._q_in = self.DeclareVectorInputPort("joint_position_measured", 6)
@@ -299,7 +308,8 @@ class HybridMPPIController(LeafSystem):
             cut_decisions=s.cut_decisions, samples_used=s.samples_used,
             samples_used_min=s.samples_used_min, samples_used_total=s.samples_used_total,
             damping_scale=s.damping_scale, damping_scale_max=s.damping_scale_max,
-            current_factor=s.current_factor, boosted_decisions=s.boosted_decisions))
+            current_factor=s.current_factor, boosted_decisions=s.boosted_decisions,
+            close_load_stops=int(np.sum(s.close_loaded))))
 
     def _calc_pred(self, context, out):
         out.SetFromVector(self.get_state(context).predicted_dxy)
@@ -342,7 +352,13 @@ class HybridMPPIController(LeafSystem):
     def _close_step(self, s: ControllerState, t, q, m, obj) -> None:
         gaps = pad_gaps(self._kin.pad_centers(q), np.asarray(obj[:2]), obj[2],
                         self._scenario.object.shape)
-        touching = gaps <= self._tol
+        # The plan's last command began one horizon step ago, so the servo's profile has
+        # reached it and the lag is the spool's load over its position gain.
+        lag = s.close_motor - m
+        if s.close_lag0 is None:
+            s.close_lag0 = lag.copy()
+        s.close_loaded = s.close_loaded | (lag - s.close_lag0 > self._close_lag_rise)
+        touching = (gaps <= self._tol) | s.close_loaded
         if touching.all() or t - s.t_close >= self._close_timeout:
             s.phase = PHASE_MPPI
             s.t_contact = t

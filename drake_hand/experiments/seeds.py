@@ -24,7 +24,7 @@ from drake_hand.station.world import WORLD_STREAM  # the world draw: default_rng
 
 
 class SeedError(ValueError):
-    """A `--seeds` value that is not tuning, evaluation or A:B."""
+    """A `--seeds` value that is not tuning, evaluation, A:B or A,B,...."""
 
 
 @dc.dataclass(frozen=True)
@@ -34,7 +34,10 @@ class SeedSet:
 
     def describe(self) -> str:
         s = self.seeds
-        span = f"{s[0]}..{s[-1]}" if len(s) > 1 else (str(s[0]) if s else "none")
+        if len(s) > 1 and s != tuple(range(s[0], s[0] + len(s))):
+            span = ",".join(map(str, s))
+        else:
+            span = f"{s[0]}..{s[-1]}" if len(s) > 1 else (str(s[0]) if s else "none")
         return f"{self.name} seeds {span} ({len(s)})"
 
 
@@ -50,7 +53,8 @@ def classify(seeds) -> str:
 
 def parse_seeds(spec: str, trials: int) -> SeedSet:
     """`tuning` (0, 1, ...), `evaluation` (10000, 10001, ...): the first `trials` of the set;
-    `A:B`: seeds A..B-1 (then `trials` is ignored). Raises SeedError naming the value."""
+    `A:B`: seeds A..B-1; `A,B,...`: those seeds (then `trials` is ignored). Raises SeedError
+    naming the value."""
     spec = spec.strip()
     if trials < 1 and spec in ("tuning", "evaluation"):
         raise SeedError(f"--trials must be >= 1, got {trials}")
@@ -60,9 +64,15 @@ def parse_seeds(spec: str, trials: int) -> SeedSet:
         return SeedSet("tuning", tuple(range(trials)))
     if spec == "evaluation":
         return SeedSet("evaluation", tuple(range(EVALUATION_START, EVALUATION_START + trials)))
+    if re.fullmatch(r"\d+(,\d+)+", spec):
+        seeds = tuple(int(x) for x in spec.split(","))
+        if len(set(seeds)) != len(seeds):
+            raise SeedError(f"--seeds {spec!r} names a seed twice")
+        return SeedSet(classify(seeds), seeds)
     m = re.fullmatch(r"(\d+):(\d+)", spec)
     if not m or int(m[1]) >= int(m[2]):
-        raise SeedError(f"--seeds must be tuning, evaluation or A:B with A < B, got {spec!r}")
+        raise SeedError(f"--seeds must be tuning, evaluation, A:B with A < B or A,B,..., "
+                        f"got {spec!r}")
     seeds = tuple(range(int(m[1]), int(m[2])))
     return SeedSet(classify(seeds), seeds)
 

@@ -109,14 +109,16 @@ def build_trial_diagram(scenario: Scenario, meshcat=None, hardware: bool = False
 def controller_counts(diag) -> dict:
     """The controller's decision counts (`ControllerDiagnostics`): MPPI decisions, those that
     controller.realtime_deadline cut short, the fewest and the mean samples they rolled out,
-    the largest rollout damping scale (controller.rollout_damping_growth) and the decisions
-    made with the servos' current raised (controller.push_boost)."""
+    the largest rollout damping scale (controller.rollout_damping_growth), the decisions
+    made with the servos' current raised (controller.push_boost) and the fingers the close
+    phase stopped on their tendon tension (controller.close_contact_tension)."""
     n = int(diag.decisions)
     return {"mppi_decisions": n, "cut_decisions": int(diag.cut_decisions),
             "samples_used_min": int(diag.samples_used_min),
             "samples_used_mean": diag.samples_used_total / n if n else None,
             "rollout_damping_scale_max": float(diag.damping_scale_max),
-            "push_boost_decisions": int(diag.boosted_decisions)}
+            "push_boost_decisions": int(diag.boosted_decisions),
+            "close_load_stops": int(diag.close_load_stops)}
 
 
 def run_trial(scenario: Scenario, meshcat=None, progress: bool = True, seed: int | None = None,

@@ -20,6 +20,7 @@ import dataclasses as dc
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, ConstantVectorSource
 
 from drake_hand.control.controller import HybridMPPIController, make_controller
 from drake_hand.control.visualization import add_controller_visualization
@@ -43,10 +44,12 @@ class TrialSystems:
 
 
 def add_trial_systems(builder: DiagramBuilder, scenario: Scenario, station, meshcat=None,
-                      controller=None, ground_truth_pose: bool = False) -> TrialSystems:
+                      controller=None, ground_truth_pose: bool = False,
+                      truth_offset=None) -> TrialSystems:
     """Adds "estimator" and "controller" (or the given `controller`) and wires them to
     `station` (see the module docstring). `ground_truth_pose=True` feeds the controller the
-    station's `sim.object_pose` instead of an estimate (no estimator; simulation only). With
+    station's `sim.object_pose` instead of an estimate (no estimator; simulation only), plus
+    `truth_offset` (x m, y m, theta rad) if given: an estimate biased by a known amount. With
     `meshcat`, the estimator's and the controller's Meshcat layers are added too."""
     needs_truth = ground_truth_pose or scenario.estimator.sensing == "fiducial"
     if needs_truth and not station.HasOutputPort("sim.object_pose"):
@@ -63,8 +66,14 @@ def add_trial_systems(builder: DiagramBuilder, scenario: Scenario, station, mesh
                     station.GetInputPort("hand.motor_current_factor"))
     estimator = None
     if ground_truth_pose:
-        builder.Connect(station.GetOutputPort("sim.object_pose"),
-                        controller.GetInputPort("object_pose_estimated"))
+        pose = station.GetOutputPort("sim.object_pose")
+        if truth_offset is not None:
+            biased = builder.AddSystem(Adder(2, 3))
+            builder.Connect(pose, biased.get_input_port(0))
+            builder.Connect(builder.AddSystem(ConstantVectorSource(
+                np.asarray(truth_offset, float))).get_output_port(), biased.get_input_port(1))
+            pose = biased.get_output_port()
+        builder.Connect(pose, controller.GetInputPort("object_pose_estimated"))
     else:
         estimator = add_estimator(builder, scenario, station, meshcat)
         builder.Connect(estimator.GetOutputPort("object_pose_estimated"),
@@ -99,18 +108,21 @@ def add_estimator(builder: DiagramBuilder, scenario: Scenario, source, meshcat=N
 
 
 class ClosedLoop:
-    """Station + HybridMPPIController; object_pose_estimated <- sim.object_pose (ground truth).
+    """Station + HybridMPPIController; object_pose_estimated <- sim.object_pose (ground truth,
+    plus `truth_offset` (x m, y m, theta rad) if given).
 
     `initial=(q6, motors2, obj_xytheta)` starts mid-task (controller in the MPPI phase)."""
 
-    def __init__(self, scenario, controller=None, initial=None, **controller_kwargs):
+    def __init__(self, scenario, controller=None, initial=None, truth_offset=None,
+                 **controller_kwargs):
         b = DiagramBuilder()
         self.station = b.AddSystem(MakeHandStation(scenario))
         if controller is None:
             controller_kwargs.setdefault("skip_approach", initial is not None)
             controller = HybridMPPIController(scenario, **controller_kwargs)
         self.controller = add_trial_systems(b, scenario, self.station, controller=controller,
-                                            ground_truth_pose=True).controller
+                                            ground_truth_pose=True,
+                                            truth_offset=truth_offset).controller
         self.diagram = b.Build()
         self.scenario = scenario
         self.sim = StationSimulator(self.diagram, scenario)
