@@ -1,0 +1,6 @@
+#!/bin/bash
+cd /work/main
+S=3,16,26,28,29,33,34,38,39,41,52,54,56,63,64,71,78,80,85,89,92,95,96
+.venv/bin/drake-hand generalize --seeds $S --workers 2 --no-replays --out out/close_contact/gen_tune_off >> out/close_contact/gen_tune_off.log 2>&1
+.venv/bin/drake-hand generalize --seeds $S --workers 2 --no-replays --out out/close_contact/gen_tune_on \
+  --scenario-text "{controller: {close_contact_tension: 10.0}}" >> out/close_contact/gen_tune_on.log 2>&1
