@@ -325,6 +325,10 @@ class ControllerConfig:
     # estimate puts it. Off, a finger winds until its pad touches the object at the estimate,
     # and an estimate off away from a finger that already touches lets it shove the object.
     close_contact_tension: float = 0.0
+    # The close phase's spool rate (rad/s of the motor): how fast it winds a finger that does
+    # not yet touch. With close_contact_tension, a blocked finger presses kp * close_rate /
+    # (rate_hz * spool_radius) N harder at each decision before the stop can see it.
+    close_rate: float = 0.25
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
     # rollout_time_step; horizon * horizon_step is the lookahead (1.0 s). The controller
     # executes the plan's first 1 / (rate_hz * horizon_step) steps each period; with
@@ -890,6 +894,7 @@ def validate(s: Scenario) -> None:
         raise ScenarioError(f"controller.push_boost = {c.push_boost!r}: must be in [1, "
                             f"servo.current_boost_max = {s.servo.current_boost_max!r}]")
     _positive("controller.push_boost_decisions", c.push_boost_decisions)
+    _positive("controller.close_rate", c.close_rate)
     if not (math.isfinite(c.close_contact_tension) and c.close_contact_tension >= 0):
         raise ScenarioError(f"controller.close_contact_tension = {c.close_contact_tension!r}: "
                             f"must be >= 0 (N; 0 = off)")

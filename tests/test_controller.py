@@ -418,9 +418,13 @@ def test_close_phase_stops_a_finger_on_its_tendon_tension(scenario):
     assert d_true.close_load_stops == 0
 
 
-def test_close_contact_tension_is_refused_below_zero(scenario):
+def test_close_phase_fields_are_checked(scenario):
     from drake_hand.scenario import ScenarioError, validate
 
     scenario.controller.close_contact_tension = -1.0
     with pytest.raises(ScenarioError, match="controller.close_contact_tension = -1.0"):
+        validate(scenario)
+    scenario.controller.close_contact_tension = 0.0
+    scenario.controller.close_rate = 0.0
+    with pytest.raises(ScenarioError, match="controller.close_rate = 0.0"):
         validate(scenario)

@@ -12,11 +12,12 @@ Phases (`ControllerDiagnostics.phase`):
     one joint per finger per stage, on the path `controller.approach_path` (after 0.2 s; each
     stage lasts its motor move at the servos' profile velocity plus `stage_settle`; the timing
     of station/scripted.py).
-  1 CLOSE: with the last stage's joints free, wind each finger's spool slowly until its pad
-    touches the object (kinematic check: measured joints + estimated object pose, pad_gaps), at
-    most `close_timeout` s. With controller.close_contact_tension > 0 a finger also stops once
-    its tendon tension, read from the servo's position lag, has risen by that much since the
-    close began (`ControllerDiagnostics.close_load_stops` counts the fingers it stopped).
+  1 CLOSE: with the last stage's joints free, wind each finger's spool at controller.close_rate
+    until its pad touches the object (kinematic check: measured joints + estimated object pose,
+    pad_gaps), at most `close_timeout` s. With controller.close_contact_tension > 0 a finger
+    also stops once its tendon tension, read from the servo's position lag, has risen by that
+    much since the close began (`ControllerDiagnostics.close_load_stops` counts the fingers it
+    stopped).
   2 MPPI: hybrid MPPI at controller.rate_hz; the time of the switch (first contact) is
     `ControllerDiagnostics.t_contact` (-1 before).
 
@@ -204,7 +205,7 @@ class HybridMPPIController(LeafSystem):
     def __init__(self, scenario: Scenario, rollouts: RolloutEngine | None = None,
                  workers: int | None = None, skip_approach: bool = False,
                  stage_settle: float = 0.4,
-                 close_rate: float = 0.25, close_timeout: float = 3.0,
+                 close_timeout: float = 3.0,
                  contact_tolerance: float = CONTACT_TOLERANCE, decisions: str = "inline"):
         super().__init__()
         self._scenario = scenario
@@ -240,7 +241,7 @@ class HybridMPPIController(LeafSystem):
         self._approach = approach_sequence(scenario, q_grasp)
         durations = stage_durations(scenario, self._approach, settle=stage_settle)
         self._stage_starts = 0.2 + np.concatenate([[0.0], np.cumsum(durations)])
-        self._close_rate = close_rate
+        self._close_rate = c.close_rate  # rad/s of the spool
         self._close_timeout = close_timeout
         self._tol = contact_tolerance
         self._lo, self._hi = scenario.servo.position_limits

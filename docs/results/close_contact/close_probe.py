@@ -1,10 +1,10 @@
 """Close-phase probe: approach + close on generalization draws (GEN=0: the BASE scenario itself);
 per 0.05 s sample the phase, the commanded and measured motors, the true and estimated object,
-the pad gaps at the truth and at the estimate. CLOSE_RATE=r overrides the close phase's spool
-rate (rad/s; the controller's constructor default is 0.25). Usage, from the repository root:
+the pad gaps at the truth and at the estimate. The optional third argument sets scenario fields
+("section.field: value, ..."). Usage, from the repository root:
 
-    [BASE=diagrams/realistic.yaml] [GEN=1] [CLOSE_RATE=0.1] python docs/results/close_contact/close_probe.py \
-        0:100 OUT.json ["controller.close_contact_tension: 10.0"]
+    [BASE=diagrams/realistic.yaml] [GEN=1] python docs/results/close_contact/close_probe.py \
+        0:100 OUT.json ["{controller.close_contact_tension: 4.0, controller.close_rate: 0.1}"]
 """
 import json, sys
 import numpy as np
@@ -37,8 +37,6 @@ for seed in seeds:
     s = _seeded(s, seed)
     world = sample_world(s.world, seed)
     parts = build_trial_diagram(s, world=world)
-    if os.environ.get("CLOSE_RATE"):
-        parts.controller._close_rate = float(os.environ["CLOSE_RATE"])
     sim = StationSimulator(parts.diagram, s)
     d = parts.diagram
     root = sim.context
