@@ -740,7 +740,7 @@ POSITIVE_FIELDS = ("num_particles", "samples", "horizon", "cone_rays", "workers"
                    "kp", "c1", "c2", "lambda_", "sigma_mm", "spool_radius", "moment_arms",
                    "initial_std", "rollout_planar_damping", "counts_per_revolution",
                    "torque_constant", "current_limit", "success_distance", "mass",
-                   "realtime_chunks")
+                   "realtime_chunks", "close_rate")
 POSITIVE_SUFFIXES = ("_hz", "time_step", "_period", "_duration", "timeout", "timeout_after_contact",
                      "horizon_step", "_max_mm")
 #: Fields that must be >= 0 (standard deviations, probabilities, margins, damping gains); a
@@ -749,7 +749,8 @@ NON_NEGATIVE_FIELDS = ("kd", "noise_std_mm", "motion_noise_std", "fiducial_noise
                        "motion_spread_cap_mm", "still_contact_mm", "still_contact_after_s",
                        "glitch_probability", "slack_margin", "profile_velocity", "stall_decisions",
                        "min_range_mm", "cone_half_angle_deg", "mu_table",
-                       "mu_fingertip", "seed", "rollout_time_step_beyond_period")
+                       "mu_fingertip", "seed", "rollout_time_step_beyond_period",
+                       "close_contact_tension")
 
 
 def _is_number(v) -> bool:
@@ -894,10 +895,6 @@ def validate(s: Scenario) -> None:
         raise ScenarioError(f"controller.push_boost = {c.push_boost!r}: must be in [1, "
                             f"servo.current_boost_max = {s.servo.current_boost_max!r}]")
     _positive("controller.push_boost_decisions", c.push_boost_decisions)
-    _positive("controller.close_rate", c.close_rate)
-    if not (math.isfinite(c.close_contact_tension) and c.close_contact_tension >= 0):
-        raise ScenarioError(f"controller.close_contact_tension = {c.close_contact_tension!r}: "
-                            f"must be >= 0 (N; 0 = off)")
     _positive("controller.push_boost_release", c.push_boost_release)
     _one_of("controller.rollout_contact_approximation", c.rollout_contact_approximation,
             ("sap", "similar", "lagged"))
