@@ -1,19 +1,40 @@
 #!/bin/bash
-# The tuning draws 0-99 where the slower close differs (probe_diff.py on both arms' probes).
-# Today's close on them is ../close_contact/tuning/gen_off/ (the same trial code; draw 67,
-# which the 10 N stop did not change, and draws 3 and 26 as a check that the reruns are the
-# same trials, run here).
+# Tuning (run in session 28 with the estimate-only close still the default; each arm's fields
+# are given explicitly here so that the script means the same with the new defaults).
+# 1. The probes (approach and close only, both arms) on the benchmark's tuning draws 0-99 and
+#    the default scenario's tuning seeds 0-39 in both worlds; probe_diff.py lists the draws
+#    whose commands differ (tuning/*_probe_diff.txt).
+# 2. The closed loop on the 24 draws that differ. Today's close on them is
+#    ../close_contact/tuning/gen_off/ (the same trial code; draws 3 and 26 rerun here gave
+#    bit-identical trials, tuning/rerun_identity.txt); draw 67, which the 10 N stop did not
+#    change, runs here.
+# 3. The default scenario's one tuning seed that differs (realistic world, seed 2), both arms.
 cd "$(dirname "$0")/../../.."
-S=3,16,26,28,29,33,34,38,39,41,52,54,56,63,64,67,71,78,80,85,89,92,95,96
 OUT=${OUT:-out/slow_close}
+P=docs/results/close_contact/close_probe.py
+OFF_P="{controller.close_contact_tension: 0.0, controller.close_rate: 0.25}"
+ON_P="{controller.close_contact_tension: 4.0, controller.close_rate: 0.1}"
+OFF="{controller: {close_contact_tension: 0.0, close_rate: 0.25}}"
+ON="{controller: {close_contact_tension: 4.0, close_rate: 0.1}}"
+.venv/bin/python $P 0:100 $OUT/tune_probe_off.json "$OFF_P" > $OUT/tune_probe_off.log 2>&1 &
+.venv/bin/python $P 0:100 $OUT/tune_probe_on.json "$ON_P" > $OUT/tune_probe_on.log 2>&1
+wait
+for B in default realistic; do
+  GEN=0 BASE=diagrams/$B.yaml .venv/bin/python $P 0:40 $OUT/${B}_probe_off.json "$OFF_P" > $OUT/${B}_probe_off.log 2>&1 &
+  GEN=0 BASE=diagrams/$B.yaml .venv/bin/python $P 0:40 $OUT/${B}_probe_on.json "$ON_P" > $OUT/${B}_probe_on.log 2>&1
+  wait
+done
+for B in tune default realistic; do
+  .venv/bin/python docs/results/slow_close/probe_diff.py $OUT/${B}_probe_off.json \
+    $OUT/${B}_probe_on.json > $OUT/${B}_probe_diff.txt
+done
+S=3,16,26,28,29,33,34,38,39,41,52,54,56,63,64,67,71,78,80,85,89,92,95,96
 .venv/bin/drake-hand generalize --seeds 3,26,67 --workers 2 --no-replays \
-  --out $OUT/gen_tune_off_extra >> $OUT/gen_tune_off_extra.log 2>&1
+  --out $OUT/gen_tune_off_extra --scenario-text "$OFF" >> $OUT/gen_tune_off_extra.log 2>&1
 .venv/bin/drake-hand generalize --seeds $S --workers 2 --no-replays --out $OUT/gen_tune_on \
-  --scenario-text "{controller: {close_contact_tension: 4.0, close_rate: 0.1}}" \
-  >> $OUT/gen_tune_on.log 2>&1
-# The default scenario's tuning seed the slower close changes (realistic world, seed 2).
+  --scenario-text "$ON" >> $OUT/gen_tune_on.log 2>&1
 for A in off on; do
-  X=$([ $A = on ] && echo '{controller: {close_contact_tension: 4.0, close_rate: 0.1}}' || echo '{}')
+  X=$([ $A = on ] && echo "$ON" || echo "$OFF")
   .venv/bin/drake-hand experiment --scenario diagrams/realistic.yaml --sensing proximity \
     --seeds 2:3 --workers 1 --no-replays --out $OUT/realistic_tune_$A --scenario-text "$X" \
     >> $OUT/realistic_tune_$A.log 2>&1
