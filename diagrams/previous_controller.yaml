@@ -2,7 +2,8 @@
 # this file on top of the scenario it benchmarks as its baseline): a 0.4 s lookahead (10 horizon
 # steps of 0.04 s, one 0.04 s rollout step each), the rollout object a free body on the table
 # with SAP contact, BatchEval on two OpenMP threads in one process, configuration costs from the
-# cheapest sample, and commands taking effect at the instant of the decision. Compare:
+# cheapest sample, commands taking effect at the instant of the decision, and the close phase
+# winding at 0.25 rad/s until the pads touch the object at the estimate (no load stop). Compare:
 #   drake-hand experiment --scenario diagrams/previous_controller.yaml --sensing proximity
 controller:
   horizon_step: 0.04
@@ -15,3 +16,5 @@ controller:
   workers: 2
   selection: min_sample
   latency: instant
+  close_contact_tension: 0.0
+  close_rate: 0.25

@@ -324,11 +324,13 @@ class ControllerConfig:
     # times servo.kp / tendon.spool_radius): the pad pressing on the object wherever the
     # estimate puts it. Off, a finger winds until its pad touches the object at the estimate,
     # and an estimate off away from a finger that already touches lets it shove the object.
-    close_contact_tension: float = 0.0
+    # 4 N: above a free finger's lag on the hand at close_rate (a spool angle up to two 30 Hz
+    # status periods old: 2.7 N), below one blocked period's rise (8 N); docs/controller.md.
+    close_contact_tension: float = 4.0
     # The close phase's spool rate (rad/s of the motor): how fast it winds a finger that does
     # not yet touch. With close_contact_tension, a blocked finger presses kp * close_rate /
     # (rate_hz * spool_radius) N harder at each decision before the stop can see it.
-    close_rate: float = 0.25
+    close_rate: float = 0.1
     # Duration (s) of one MPPI horizon step (one action held), a multiple of
     # rollout_time_step; horizon * horizon_step is the lookahead (1.0 s). The controller
     # executes the plan's first 1 / (rate_hz * horizon_step) steps each period; with

@@ -402,20 +402,23 @@ def _close_phase_with_biased_estimate(scenario, offset_xy):
 
 def test_close_phase_stops_a_finger_on_its_tendon_tension(scenario):
     """An estimate 5 mm nearer the palm puts both pads' gaps at the estimate 5 mm beyond the
-    true object they already touch: the estimate alone lets both fingers wind on for the whole
-    close timeout and squeeze the object toward the palm; with close_contact_tension the
-    servos' lag stops them after one period. Unbiased, the estimate's touch ends the close
-    first and the tension never stops a finger."""
-    moved_off, d_off = _close_phase_with_biased_estimate(scenario, (0.0, -0.005))
+    true object they already touch: the estimate alone (close_contact_tension 0) lets both
+    fingers wind on for the whole close timeout and squeeze the object toward the palm; with
+    the default stop the servos' lag stops them after one period, so the object moves hardly
+    more than in an unbiased close. Unbiased, the estimate's touch ends the close first and
+    the tension never stops a finger."""
+    assert scenario.controller.close_contact_tension > 0  # the stop is on by default
+    off = dc.replace(scenario, controller=dc.replace(scenario.controller,
+                                                     close_contact_tension=0.0))
+    moved_off, d_off = _close_phase_with_biased_estimate(off, (0.0, -0.005))
     assert np.linalg.norm(moved_off) > 0.005 and d_off.close_load_stops == 0
-    on = dc.replace(scenario, controller=dc.replace(scenario.controller,
-                                                    close_contact_tension=10.0))
-    moved_on, d_on = _close_phase_with_biased_estimate(on, (0.0, -0.005))
+    moved_on, d_on = _close_phase_with_biased_estimate(scenario, (0.0, -0.005))
     assert d_on.close_load_stops == 2
     assert np.linalg.norm(moved_on) < 0.5 * np.linalg.norm(moved_off)
     assert d_on.t_contact < d_off.t_contact - 2.0
-    _, d_true = _close_phase_with_biased_estimate(on, (0.0, 0.0))
+    moved_true, d_true = _close_phase_with_biased_estimate(scenario, (0.0, 0.0))
     assert d_true.close_load_stops == 0
+    assert np.linalg.norm(moved_on - moved_true) < 0.001  # one blocked period's push at most
 
 
 def test_close_phase_fields_are_checked(scenario):

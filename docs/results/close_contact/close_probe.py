@@ -1,7 +1,10 @@
 """Close-phase probe: approach + close on generalization draws (GEN=0: the BASE scenario itself);
 per 0.05 s sample the phase, the commanded and measured motors, the true and estimated object,
 the pad gaps at the truth and at the estimate. The optional third argument sets scenario fields
-("section.field: value, ..."). Usage, from the repository root:
+("section.field: value, ..."); since session 28 the scenario's defaults are the slower close
+with its 4 N stop, so the estimate-only close is
+"{controller.close_contact_tension: 0.0, controller.close_rate: 0.25}". Usage, from the
+repository root:
 
     [BASE=diagrams/realistic.yaml] [GEN=1] python docs/results/close_contact/close_probe.py \
         0:100 OUT.json ["{controller.close_contact_tension: 4.0, controller.close_rate: 0.1}"]

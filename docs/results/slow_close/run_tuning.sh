@@ -11,11 +11,7 @@
 # 3. The default scenario's one tuning seed that differs (realistic world, seed 2), both arms.
 cd "$(dirname "$0")/../../.."
 OUT=${OUT:-out/slow_close}
-P=docs/results/close_contact/close_probe.py
-OFF_P="{controller.close_contact_tension: 0.0, controller.close_rate: 0.25}"
-ON_P="{controller.close_contact_tension: 4.0, controller.close_rate: 0.1}"
-OFF="{controller: {close_contact_tension: 0.0, close_rate: 0.25}}"
-ON="{controller: {close_contact_tension: 4.0, close_rate: 0.1}}"
+source docs/results/slow_close/arms.sh
 .venv/bin/python $P 0:100 $OUT/tune_probe_off.json "$OFF_P" > $OUT/tune_probe_off.log 2>&1 &
 .venv/bin/python $P 0:100 $OUT/tune_probe_on.json "$ON_P" > $OUT/tune_probe_on.log 2>&1
 wait
