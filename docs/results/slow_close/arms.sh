@@ -5,3 +5,14 @@ OFF_P="{controller.close_contact_tension: 0.0, controller.close_rate: 0.25}"
 ON_P="{controller.close_contact_tension: 4.0, controller.close_rate: 0.1}"
 OFF="{controller: {close_contact_tension: 0.0, close_rate: 0.25}}"
 ON="{controller: {close_contact_tension: 4.0, close_rate: 0.1}}"
+
+# probe_arms SEEDS NAME: the approach-and-close probe in both arms at once (GEN=0 BASE=...
+# before the call pass through), writing $OUT/NAME_{off,on}.{json,log}; then probe_diff.py's
+# list of the draws that differ, $OUT/NAME_diff.txt.
+probe_arms() {
+  .venv/bin/python $P "$1" $OUT/$2_off.json "$OFF_P" > $OUT/$2_off.log 2>&1 &
+  .venv/bin/python $P "$1" $OUT/$2_on.json "$ON_P" > $OUT/$2_on.log 2>&1
+  wait
+  .venv/bin/python docs/results/slow_close/probe_diff.py $OUT/$2_off.json $OUT/$2_on.json \
+    > $OUT/$2_diff.txt
+}

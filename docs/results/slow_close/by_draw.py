@@ -3,13 +3,11 @@ distance, the load stops), then each arm's successes and lost estimates by shape
 
     python docs/results/slow_close/by_draw.py OFF_DIR ON_DIR
 """
-import json,glob,sys
-def load(d):
-    r={}
-    for f in glob.glob(d+'/trials/*.json'):
-        j=json.load(open(f)); r[j['seed']]=j
-    return r
-a=load(sys.argv[1]); b=load(sys.argv[2])
+import sys
+
+from drake_hand.experiments.paired import load_trials
+
+a, b = (load_trials(d, "proximity") for d in sys.argv[1:3])
 for s in sorted(a):
     x,y=a[s],b[s]
     print(f"{s:6d} {x['task']['shape']:8s} off {int(x['success'])} lost {int(x['estimate_lost'])} goal {x['final_goal_distance_mm']:6.1f} | on {int(y['success'])} lost {int(y['estimate_lost'])} goal {y['final_goal_distance_mm']:6.1f} stops {y['close_load_stops']}")

@@ -4,16 +4,12 @@ arm whose trials end sooner weighs the early error more. Usage:
 
     python docs/results/slow_close/pose_error_windows.py OFF_DIR ON_DIR
 """
-import glob
-import json
 import sys
 
 import numpy as np
 from scipy import stats
 
-
-def load(d):
-    return {j["seed"]: j for j in (json.load(open(f)) for f in glob.glob(f"{d}/trials/*.json"))}
+from drake_hand.experiments.paired import load_trials
 
 
 def window_error(d, lo, hi):
@@ -24,7 +20,7 @@ def window_error(d, lo, hi):
     return float(np.mean(e[k])) if k.any() and t[-1] >= hi - 1e-9 else None
 
 
-a, b = load(sys.argv[1]), load(sys.argv[2])
+a, b = (load_trials(d, "proximity") for d in sys.argv[1:3])
 for lo, hi in ((0.0, 1.0), (1.0, 3.0), (0.0, 3.0)):
     for shape in ("cylinder", "box"):
         pairs = [(window_error(a[k], lo, hi), window_error(b[k], lo, hi)) for k in sorted(a)

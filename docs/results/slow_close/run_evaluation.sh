@@ -4,11 +4,7 @@
 cd "$(dirname "$0")/../../.."
 OUT=${OUT:-out/slow_close}
 source docs/results/slow_close/arms.sh
-.venv/bin/python $P 10280:10380 $OUT/eval_probe_off.json "$OFF_P" > $OUT/eval_probe_off.log 2>&1 &
-.venv/bin/python $P 10280:10380 $OUT/eval_probe_on.json "$ON_P" > $OUT/eval_probe_on.log 2>&1
-wait
-.venv/bin/python docs/results/slow_close/probe_diff.py $OUT/eval_probe_off.json \
-  $OUT/eval_probe_on.json > $OUT/eval_probe_diff.txt
+probe_arms 10280:10380 eval_probe
 S=$(tail -2 $OUT/eval_probe_diff.txt | head -1 | sed 's/.*differ: //')
 .venv/bin/drake-hand generalize --seeds $S --workers 2 --no-replays --out $OUT/gen_eval_on \
   --scenario-text "$ON" >> $OUT/gen_eval_on.log 2>&1

@@ -12,17 +12,9 @@
 cd "$(dirname "$0")/../../.."
 OUT=${OUT:-out/slow_close}
 source docs/results/slow_close/arms.sh
-.venv/bin/python $P 0:100 $OUT/tune_probe_off.json "$OFF_P" > $OUT/tune_probe_off.log 2>&1 &
-.venv/bin/python $P 0:100 $OUT/tune_probe_on.json "$ON_P" > $OUT/tune_probe_on.log 2>&1
-wait
+probe_arms 0:100 tune_probe
 for B in default realistic; do
-  GEN=0 BASE=diagrams/$B.yaml .venv/bin/python $P 0:40 $OUT/${B}_probe_off.json "$OFF_P" > $OUT/${B}_probe_off.log 2>&1 &
-  GEN=0 BASE=diagrams/$B.yaml .venv/bin/python $P 0:40 $OUT/${B}_probe_on.json "$ON_P" > $OUT/${B}_probe_on.log 2>&1
-  wait
-done
-for B in tune default realistic; do
-  .venv/bin/python docs/results/slow_close/probe_diff.py $OUT/${B}_probe_off.json \
-    $OUT/${B}_probe_on.json > $OUT/${B}_probe_diff.txt
+  GEN=0 BASE=diagrams/$B.yaml probe_arms 0:40 ${B}_probe
 done
 S=3,16,26,28,29,33,34,38,39,41,52,54,56,63,64,67,71,78,80,85,89,92,95,96
 .venv/bin/drake-hand generalize --seeds 3,26,67 --workers 2 --no-replays \
