@@ -5,15 +5,11 @@
 # set folders given as arguments; then drake-hand report over them (in POOL).
 cd "$(dirname "$0")/../../.."
 OUT=${OUT:-out/slow_close}
-R=docs/results
+source docs/results/slow_close/arms.sh
 POOL=${POOL:-$OUT/gen_sets_pooled}
-S=$(tail -2 $OUT/gen_sets_probe_diff.txt | head -1 | sed 's/.*differ: //')
 rm -rf $POOL && mkdir -p $POOL/trials
-for d in step_success/generalization realistic_replication/generalization_second_set \
-    generalization_third_set/third_set generalization_fourth_set/fourth_set \
-    servo_current/eval_gen_base push_boost/evaluation/eval_gen_base; do
-  cp $R/$d/trials/proximity_*.json $POOL/trials/
-done
+for d in $GEN_SETS; do cp docs/results/$d/trials/proximity_*.json $POOL/trials/; done
+S=$(differing_draws gen_sets_probe)
 for s in ${S//,/ }; do rm $POOL/trials/proximity_${s}_*.json; done
 cp $OUT/gen_sets_on/trials/proximity_*.json $POOL/trials/
 for d in "$@"; do cp $d/trials/proximity_*.json $POOL/trials/; done

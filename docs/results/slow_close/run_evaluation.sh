@@ -5,7 +5,7 @@ cd "$(dirname "$0")/../../.."
 OUT=${OUT:-out/slow_close}
 source docs/results/slow_close/arms.sh
 probe_arms 10280:10380 eval_probe
-S=$(tail -2 $OUT/eval_probe_diff.txt | head -1 | sed 's/.*differ: //')
+S=$(differing_draws eval_probe)
 .venv/bin/drake-hand generalize --seeds $S --workers 2 --no-replays --out $OUT/gen_eval_on \
   --scenario-text "$ON" >> $OUT/gen_eval_on.log 2>&1
 .venv/bin/drake-hand generalize --seeds $S --workers 2 --no-replays --out $OUT/gen_eval_off \

@@ -22,7 +22,7 @@ S=3,16,26,28,29,33,34,38,39,41,52,54,56,63,64,67,71,78,80,85,89,92,95,96
 .venv/bin/drake-hand generalize --seeds $S --workers 2 --no-replays --out $OUT/gen_tune_on \
   --scenario-text "$ON" >> $OUT/gen_tune_on.log 2>&1
 for A in off on; do
-  X=$([ $A = on ] && echo "$ON" || echo "$OFF")
+  X=$(arm_fields $A)
   .venv/bin/drake-hand experiment --scenario diagrams/realistic.yaml --sensing proximity \
     --seeds 2:3 --workers 1 --no-replays --out $OUT/realistic_tune_$A --scenario-text "$X" \
     >> $OUT/realistic_tune_$A.log 2>&1
